@@ -13,13 +13,14 @@ import rkarm
 from rkarm.errors import Interrupted, InvalidArgumentError
 
 BASE = rkarm.load_scenario("baccouch2024-6.1").with_overrides({"simulation.t_span": [0.0, 5.0]})
-GAINS = [[k, k, k] for k in (15.0, 25.0, 40.0, 60.0, 90.0)]
+# 17 runs: a full pack of runs in SIMD lanes (8 or 16 wide) and runs one by one
+GAINS = [[k, k, k] for k in np.linspace(15.0, 90.0, 17)]
 
 
 def test_batch_equals_one_by_one_exactly() -> None:
     ts = np.linspace(0.0, 5.0, 11)
     res = rkarm.simulate_batch(BASE, {"controller.kp": GAINS}, t_eval=ts, threads=2)
-    assert res.n_runs == 5 and res.metrics["iae"].shape == (5, 3) and res.theta.shape == (5, 11, 3)
+    assert res.n_runs == 17 and res.metrics["iae"].shape == (17, 3) and res.theta.shape == (17, 11, 3)
     for i, kp in enumerate(GAINS):
         one = rkarm.simulate(BASE.with_overrides({"controller.kp": kp}))
         np.testing.assert_array_equal(res.final_theta[i], one.theta[-1])
@@ -67,4 +68,4 @@ def test_ctrl_c_stops_a_batch_and_keeps_what_finished() -> None:
         timer.cancel()
     part = info.value.partial
     assert isinstance(part, rkarm.BatchResult)
-    assert np.any(part.status == -2) and part.n_runs == 100
+    assert np.any(part.status == -2) and part.n_runs == 20 * len(GAINS)

@@ -43,6 +43,11 @@ fn main() {
     let sc = ns_per_call(|| {
         black_box(black_box(1.2f64).sin_cos());
     });
+    let mut cs = [[0.0; 2]; 6];
+    let sc6 = ns_per_call(|| {
+        rkarm_core::models::trig::load_cos_sin(black_box(&theta), &mut cs);
+        black_box(&cs);
+    });
     let law = Law::PaperPid {
         kp: vec![30.0; 6],
         kd: vec![15.0, 10.0, 10.0, 10.0, 10.0, 10.0],
@@ -73,6 +78,7 @@ fn main() {
         .fold(f64::INFINITY, f64::min);
     println!("forward dynamics (6 links): {fd:.1} ns per call");
     println!("one sin_cos:                {sc:.1} ns");
+    println!("six (sin, cos), vectorised: {sc6:.1} ns");
     println!("closed-loop right-hand side: {rhs:.1} ns ({:.0} % forward dynamics)", 100.0 * fd / rhs);
     println!("RK4 step (4 right-hand sides): {step:.1} ns");
 }

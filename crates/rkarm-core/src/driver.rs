@@ -104,7 +104,40 @@ pub(crate) fn validate_span(t0: f64, t1: f64, y0: &[f64]) -> Result<()> {
     Ok(())
 }
 
-fn validate(t0: f64, t1: f64, h: f64, y0: &[f64], output: &Output) -> Result<f64> {
+/// The grid of [`integrate_fixed`]: `steps` steps of h from t0, the last
+/// one ending on t1 (snapped to it when t1 is on the grid to rounding).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct FixedGrid {
+    t0: f64,
+    t1: f64,
+    /// h with the direction of integration.
+    hs: f64,
+    pub steps: u64,
+}
+
+impl FixedGrid {
+    pub fn new(t0: f64, t1: f64, h: f64) -> FixedGrid {
+        let ratio = (t1 - t0).abs() / h;
+        let steps = if (ratio - ratio.round()).abs() <= SAME_POINT * ratio.max(1.0) {
+            ratio.round() as u64
+        } else {
+            ratio.ceil() as u64
+        };
+        FixedGrid { t0, t1, hs: h * (t1 - t0).signum(), steps }
+    }
+
+    /// Grid point k (t1 from `steps` on).
+    #[inline]
+    pub fn at(&self, k: u64) -> f64 {
+        if k >= self.steps {
+            self.t1
+        } else {
+            self.t0 + (k as f64) * self.hs
+        }
+    }
+}
+
+pub(crate) fn validate(t0: f64, t1: f64, h: f64, y0: &[f64], output: &Output) -> Result<f64> {
     validate_span(t0, t1, y0)?;
     if !(h.is_finite() && h > 0.0) {
         return Err(CoreError::invalid("h", format!("must be a positive finite step, got {h}")));
@@ -162,16 +195,8 @@ pub fn integrate_fixed<S: OdeSystem + ?Sized>(
         return Err(CoreError::invalid("y0", format!("has {} components but the system has dimension {n}", y0.len())));
     }
     let dir = validate(t0, t1, h, y0, output)?;
-    let hs = h * dir;
-    let span = (t1 - t0).abs();
-    // number of full steps, with t1 snapped when it is (almost) on the grid
-    let ratio = span / h;
-    let n_grid = if (ratio - ratio.round()).abs() <= SAME_POINT * ratio.max(1.0) {
-        ratio.round() as u64
-    } else {
-        ratio.ceil() as u64
-    };
-    let grid = |k: u64| if k >= n_grid { t1 } else { t0 + (k as f64) * hs };
+    let fixed_grid = FixedGrid::new(t0, t1, h);
+    let (n_grid, grid) = (fixed_grid.steps, |k: u64| fixed_grid.at(k));
 
     let (every, targets) = match output {
         Output::EveryStep => (true, Vec::new()),

@@ -158,6 +158,10 @@ pub(crate) fn linear_combination(out: &mut [f64], base: Option<&[f64]>, h: f64, 
         4 => fixed_combination::<4>(out, base, h, w, k),
         6 => fixed_combination::<6>(out, base, h, w, k),
         8 => fixed_combination::<8>(out, base, h, w, k),
+        // the closed loop's [x, theta, theta'] of 3, 4 and 6 links
+        9 => fixed_combination::<9>(out, base, h, w, k),
+        12 => fixed_combination::<12>(out, base, h, w, k),
+        18 => fixed_combination::<18>(out, base, h, w, k),
         n => {
             match base {
                 Some(b) => out.copy_from_slice(b),

@@ -1,8 +1,11 @@
 //! Many closed-loop runs at once, on all cores (rayon): per run the metrics
 //! (from every step), the final state and, on request only, the records at
-//! given times, so that memory is bounded by what is asked for.
+//! given times, so that memory is bounded by what is asked for. Runs that
+//! can share a pack are stepped together in SIMD lanes ([`super::lanes`]);
+//! the others, and any pack that gives up, run one by one.
 
 use super::closed_loop::ClosedLoop;
+use super::lanes::{lane_width, run_pack, PackPlan};
 use super::metrics::{joint_metrics, JointMetrics};
 use super::simulate::{simulate, Stepping, Trajectory};
 use crate::driver::Status;
@@ -55,16 +58,31 @@ pub fn simulate_batch(
             format!("{} initial states for {} runs; give one per run", u0.len(), loops.len()),
         ));
     }
+    let plan = PackPlan::new(scheme, opts);
+    let width = if plan.is_some() { lane_width() } else { 0 };
+    // packs of `width` runs stepped together, the rest one by one
+    let jobs: Vec<(usize, usize)> = match width {
+        0 => (0..loops.len()).map(|i| (i, 1)).collect(),
+        w => (0..loops.len()).step_by(w).map(|i| (i, w.min(loops.len() - i))).collect(),
+    };
     let work = || -> Vec<Result<BatchRun>> {
-        loops
+        let chunks: Vec<Vec<Result<BatchRun>>> = jobs
             .par_iter()
-            .zip(u0.par_iter())
-            .map(|(sys, u)| {
-                let run = one_run(scheme, sys, u, opts, abort);
-                done.fetch_add(1, Ordering::Relaxed);
-                run
+            .map(|&(start, len)| {
+                let range = start..start + len;
+                let packed = match (&plan, len == width && !abort.load(Ordering::Relaxed)) {
+                    (Some(plan), true) => run_pack(plan, &loops[range.clone()], &u0[range.clone()], abort),
+                    _ => None,
+                };
+                let runs = match packed {
+                    Some(runs) => runs.into_iter().map(Ok).collect(),
+                    None => range.map(|i| one_run(scheme, &loops[i], &u0[i], opts, abort)).collect(),
+                };
+                done.fetch_add(len, Ordering::Relaxed);
+                runs
             })
-            .collect()
+            .collect();
+        chunks.into_iter().flatten().collect()
     };
     let results = if opts.threads == 0 {
         work()

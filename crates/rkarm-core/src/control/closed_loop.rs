@@ -4,15 +4,89 @@
 //! u_i = x_i, u_{n+i} = theta_i, u_{2n+i} = theta'_i): x' = theta_d(t) - theta,
 //! theta' = theta', theta'' = M^-1 (tau - c - G) of the plant with tau from
 //! the controller (or the torque held by a sampled controller).
+//!
+//! The arithmetic of one evaluation lives in [`LoopCore`], generic over
+//! [`Real`]: [`Lanes<1>`] here, `Lanes<N>` for a pack of N runs in
+//! [`super::lanes`], so that a pack's lanes compute what the runs compute
+//! alone, fused multiply-adds included (each hot method has a twin compiled
+//! for AVX2 and FMA, used where the processor has them: [`has_fma`]). (sin, cos) of theta are computed once
+//! per evaluation (by [`crate::models::trig`], vectorised) and shared by the
+//! law's model and the plant.
 
-use super::law::{Controller, Law, LawScratch};
+use super::law::{apply_limit, Controller, Law, LawScratch};
 use crate::error::{CoreError, Result};
-use crate::models::{Algorithm, ChainWorkspace, PlanarChain};
+use crate::models::lanes::{as_f64, as_f64_mut, as_f64_pairs_mut, as_lanes, as_lanes_mut, has_fma};
+use crate::models::{trig, ChainWorkspace, Lanes, PlanarChain, Real};
 use crate::system::OdeSystem;
 
 /// Joint rates beyond this (rad/s) count as divergence: the run stops there
 /// with a message and keeps what it computed.
 pub const DEFAULT_MAX_RATE: f64 = 1e6;
+
+/// One closed-loop evaluation's law, limits and scratch, for one run
+/// (`T = f64`) or a pack of runs side by side.
+#[derive(Debug, Clone)]
+pub(crate) struct LoopCore<T> {
+    pub law: Law<T>,
+    /// |tau_i| <= limit_i (None: unlimited).
+    pub limit: Option<Vec<T>>,
+    /// The paper's PID on the nominal model without limits: theta'' = FD(tau = 0) + tau_hat.
+    pub fast_paper_pid: bool,
+    /// The reference at t (the caller loads it) and the law's work vectors.
+    pub scratch: LawScratch<T>,
+    /// The plant's workspace; its trig (the caller loads it) serves the law too.
+    pub ws: ChainWorkspace<T>,
+    pub tau: Vec<T>,
+    pub tau_hat: Vec<T>,
+}
+
+impl<T: Real> LoopCore<T> {
+    pub fn new(n: usize, law: Law<T>, limit: Option<Vec<T>>, fast_paper_pid: bool) -> LoopCore<T> {
+        LoopCore {
+            law,
+            limit,
+            fast_paper_pid,
+            scratch: LawScratch::new(n),
+            ws: ChainWorkspace::new(n),
+            tau: vec![T::splat(0.0); n],
+            tau_hat: vec![T::splat(0.0); n],
+        }
+    }
+
+    /// The applied torque (limited) into `self.tau`, tau_hat into `self.tau_hat`.
+    #[inline(always)]
+    pub fn command(&mut self, model: &PlanarChain, x: &[T], theta: &[T], dtheta: &[T]) {
+        let (tau, tau_hat) = (&mut self.tau, &mut self.tau_hat);
+        self.law.torque(model, self.ws.trig(), x, theta, dtheta, tau, tau_hat, &mut self.scratch);
+        if let Some(lim) = &self.limit {
+            apply_limit(&mut self.tau, lim);
+        }
+    }
+
+    /// theta'' of the plant under continuous control, and the applied torque
+    /// in `self.tau` (except on the fast paper-PID path, which never forms it).
+    #[inline(always)]
+    pub fn accelerations(
+        &mut self,
+        (plant, model): (&PlanarChain, &PlanarChain),
+        x: &[T],
+        theta: &[T],
+        dtheta: &[T],
+        ddtheta: &mut [T],
+    ) {
+        if self.fast_paper_pid {
+            // theta'' = -M^-1 (c + G) + tau_hat: one O(n) pass, no M
+            self.law.torque_hat(x, theta, dtheta, &mut self.tau_hat, &self.scratch);
+            plant.articulated(dtheta, &self.scratch.zeros, ddtheta, &mut self.ws);
+            for (a, th) in ddtheta.iter_mut().zip(&self.tau_hat) {
+                *a += *th;
+            }
+        } else {
+            self.command(model, x, theta, dtheta);
+            plant.articulated(dtheta, &self.tau, ddtheta, &mut self.ws);
+        }
+    }
+}
 
 #[derive(Debug, Clone)]
 pub struct ClosedLoop {
@@ -20,16 +94,10 @@ pub struct ClosedLoop {
     controller: Controller,
     /// The controller's model: `controller.model` or a copy of the plant.
     model: PlanarChain,
-    algorithm: Algorithm,
-    /// The paper's PID on the nominal model without limits: theta'' = FD(tau = 0) + tau_hat.
-    fast_paper_pid: bool,
     /// The applied torque, held by a sampled controller (None: continuous).
     held: Option<Vec<f64>>,
     max_rate: f64,
-    scratch: LawScratch,
-    ws: ChainWorkspace<f64>,
-    tau: Vec<f64>,
-    tau_hat: Vec<f64>,
+    core: LoopCore<Lanes<1>>,
 }
 
 impl ClosedLoop {
@@ -40,29 +108,15 @@ impl ClosedLoop {
         let fast_paper_pid = matches!(controller.law, Law::PaperPid { .. })
             && controller.torque_limit.is_none()
             && controller.model.as_ref().is_none_or(|m| *m == plant);
-        Ok(ClosedLoop {
-            plant,
-            controller,
-            model,
-            algorithm: Algorithm::default(),
-            fast_paper_pid,
-            held: None,
-            max_rate: DEFAULT_MAX_RATE,
-            scratch: LawScratch::new(n),
-            ws: ChainWorkspace::new(n),
-            tau: vec![0.0; n],
-            tau_hat: vec![0.0; n],
-        })
+        let law = Law::pack::<1>(&[&controller.law]).expect("one law packs with itself");
+        let limit = controller.torque_limit.as_ref().map(|l| as_lanes(l).to_vec());
+        let core = LoopCore::new(n, law, limit, fast_paper_pid);
+        Ok(ClosedLoop { plant, controller, model, held: None, max_rate: DEFAULT_MAX_RATE, core })
     }
 
     /// Joint rates above `max_rate` stop the run as diverged.
     pub fn with_max_rate(mut self, max_rate: f64) -> ClosedLoop {
         self.max_rate = max_rate;
-        self
-    }
-
-    pub fn with_algorithm(mut self, algorithm: Algorithm) -> ClosedLoop {
-        self.algorithm = algorithm;
         self
     }
 
@@ -74,8 +128,27 @@ impl ClosedLoop {
         &self.plant
     }
 
+    /// The chain the controller's law believes in (the plant unless a model was given).
+    pub fn model(&self) -> &PlanarChain {
+        &self.model
+    }
+
     pub fn controller(&self) -> &Controller {
         &self.controller
+    }
+
+    pub fn max_rate(&self) -> f64 {
+        self.max_rate
+    }
+
+    /// Whether the torque is held (a sampled controller between samples).
+    pub fn is_held(&self) -> bool {
+        self.held.is_some()
+    }
+
+    /// Whether the paper's PID takes its O(n) shortcut (nominal model, no limits).
+    pub(crate) fn fast_paper_pid(&self) -> bool {
+        self.core.fast_paper_pid
     }
 
     /// Hold `tau` (sampled control) or release it (None: continuous).
@@ -88,13 +161,46 @@ impl ClosedLoop {
         }
     }
 
+    /// The reference at t into the scratch and (cos, sin) theta into the workspace.
+    #[inline(always)]
+    fn load(&mut self, t: f64, theta: &[f64]) {
+        let s = &mut self.core.scratch;
+        let (qd, dqd, ddqd) = (as_f64_mut(&mut s.qd), as_f64_mut(&mut s.dqd), as_f64_mut(&mut s.ddqd));
+        self.controller.reference.eval(t, qd, dqd, ddqd);
+        trig::load_cos_sin(theta, as_f64_pairs_mut(self.core.ws.trig_mut()));
+    }
+
     /// The controller's applied torque and tau_hat (NaN unless the paper's
     /// PID) at (t, u), ignoring any held torque.
     pub fn command(&mut self, t: f64, u: &[f64], tau: &mut [f64], tau_hat: &mut [f64]) -> Result<()> {
+        check_state(u, self.n())?;
+        #[cfg(target_arch = "x86_64")]
+        if has_fma() {
+            // SAFETY: the processor has AVX2 and FMA (checked just above)
+            unsafe { self.command_fma(t, u) };
+        } else {
+            self.command_checked(t, u);
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        self.command_checked(t, u);
+        tau.copy_from_slice(as_f64(&self.core.tau));
+        tau_hat.copy_from_slice(as_f64(&self.core.tau_hat));
+        Ok(())
+    }
+
+    #[inline(always)]
+    fn command_checked(&mut self, t: f64, u: &[f64]) {
         let n = self.n();
-        let (x, rest) = u.split_at(n);
+        let (x, rest) = as_lanes(u).split_at(n);
         let (theta, dtheta) = rest.split_at(n);
-        self.controller.torque(&self.model, t, x, theta, dtheta, tau, tau_hat, &mut self.scratch)
+        self.load(t, as_f64(theta));
+        self.core.command(&self.model, x, theta, dtheta);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn command_fma(&mut self, t: f64, u: &[f64]) {
+        self.command_checked(t, u);
     }
 
     /// What acts at (t, u), into `out`: the applied torque, tau_hat, theta''
@@ -106,25 +212,81 @@ impl ClosedLoop {
             out.tau.copy_from_slice(h);
         }
         // the law has just evaluated the reference at t
-        out.reference.copy_from_slice(&self.scratch.qd);
+        out.reference.copy_from_slice(as_f64(&self.core.scratch.qd));
+        let dtheta = &u[2 * self.n()..];
+        #[cfg(target_arch = "x86_64")]
+        if has_fma() {
+            // SAFETY: the processor has AVX2 and FMA (checked just above)
+            unsafe { self.plant_fma(dtheta, &out.tau, &mut out.ddtheta) };
+            return Ok(());
+        }
+        self.plant_checked(dtheta, &out.tau, &mut out.ddtheta);
+        Ok(())
+    }
+
+    /// The plant's theta'' under tau (trig loaded).
+    #[inline(always)]
+    fn plant_checked(&mut self, dtheta: &[f64], tau: &[f64], ddtheta: &mut [f64]) {
+        self.plant.articulated(as_lanes(dtheta), as_lanes(tau), as_lanes_mut(ddtheta), &mut self.core.ws);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn plant_fma(&mut self, dtheta: &[f64], tau: &[f64], ddtheta: &mut [f64]) {
+        self.plant_checked(dtheta, tau, ddtheta);
+    }
+
+    /// The right-hand side once the state is checked (every slice of its length).
+    #[inline(always)]
+    fn rhs_checked(&mut self, t: f64, u: &[f64], du: &mut [f64]) {
         let n = self.n();
-        self.plant.forward_dynamics(&u[n..2 * n], &u[2 * n..], &out.tau, &mut out.ddtheta, self.algorithm, &mut self.ws)
+        let (x, rest) = u.split_at(n);
+        let (theta, dtheta) = rest.split_at(n);
+        let (dx, drest) = du.split_at_mut(n);
+        let (dtheta_out, ddtheta) = drest.split_at_mut(n);
+        dtheta_out.copy_from_slice(dtheta);
+        self.load(t, theta);
+        let (x, theta, dtheta, ddtheta) = (as_lanes(x), as_lanes(theta), as_lanes(dtheta), as_lanes_mut(ddtheta));
+        match &self.held {
+            Some(h) => self.plant.articulated(dtheta, as_lanes(h), ddtheta, &mut self.core.ws),
+            None => self.core.accelerations((&self.plant, &self.model), x, theta, dtheta, ddtheta),
+        }
+        for i in 0..n {
+            dx[i] = (self.core.scratch.qd[i] - theta[i]).0[0];
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn rhs_fma(&mut self, t: f64, u: &[f64], du: &mut [f64]) {
+        self.rhs_checked(t, u, du);
     }
 
     fn check_rates(&self, t: f64, dtheta: &[f64]) -> Result<()> {
         match dtheta.iter().position(|w| !w.is_finite() || w.abs() > self.max_rate) {
             None => Ok(()),
-            Some(i) => Err(CoreError::invalid(
-                "simulation",
-                format!(
-                    "the arm diverged: joint {} turns at {:.3e} rad/s at t = {t} (limit {:.1e}); \
-                     the controller does not stabilise this arm (check the gains and the torque limits)",
-                    i + 1,
-                    dtheta[i],
-                    self.max_rate
-                ),
-            )),
+            Some(i) => Err(divergence(t, i, dtheta[i], self.max_rate)),
         }
+    }
+}
+
+/// The error of a run whose joint `joint` (0-based) turns at `rate` at t.
+pub(crate) fn divergence(t: f64, joint: usize, rate: f64, max_rate: f64) -> CoreError {
+    CoreError::invalid(
+        "simulation",
+        format!(
+            "the arm diverged: joint {} turns at {rate:.3e} rad/s at t = {t} (limit {max_rate:.1e}); \
+             the controller does not stabilise this arm (check the gains and the torque limits)",
+            joint + 1,
+        ),
+    )
+}
+
+fn check_state(u: &[f64], n: usize) -> Result<()> {
+    if u.len() == 3 * n {
+        Ok(())
+    } else {
+        Err(CoreError::invalid("u", format!("expected {} entries [x, theta, theta'], found {}", 3 * n, u.len())))
     }
 }
 
@@ -150,36 +312,16 @@ impl OdeSystem for ClosedLoop {
 
     fn rhs(&mut self, t: f64, u: &[f64], du: &mut [f64]) -> Result<()> {
         let n = self.n();
-        if u.len() != 3 * n || du.len() != 3 * n {
-            return Err(CoreError::invalid(
-                "u",
-                format!("expected {} entries [x, theta, theta'], found {}", 3 * n, u.len()),
-            ));
+        check_state(u, n)?;
+        check_state(du, n)?;
+        self.check_rates(t, &u[2 * n..])?;
+        #[cfg(target_arch = "x86_64")]
+        if has_fma() {
+            // SAFETY: the processor has AVX2 and FMA (checked just above)
+            unsafe { self.rhs_fma(t, u, du) };
+            return Ok(());
         }
-        let (x, rest) = u.split_at(n);
-        let (theta, dtheta) = rest.split_at(n);
-        self.check_rates(t, dtheta)?;
-        let (dx, drest) = du.split_at_mut(n);
-        let (dtheta_out, ddtheta) = drest.split_at_mut(n);
-        dtheta_out.copy_from_slice(dtheta);
-        let s = &mut self.scratch;
-        if let Some(h) = &self.held {
-            self.controller.reference.eval(t, &mut s.qd, &mut s.dqd, &mut s.ddqd);
-            self.plant.forward_dynamics(theta, dtheta, h, ddtheta, self.algorithm, &mut self.ws)?;
-        } else if self.fast_paper_pid {
-            // theta'' = -M^-1 (c + G) + tau_hat: one O(n) pass, no M
-            self.controller.torque_hat_only(t, x, theta, dtheta, &mut self.tau_hat, s);
-            self.plant.forward_dynamics(theta, dtheta, &s.zeros, ddtheta, self.algorithm, &mut self.ws)?;
-            for (a, th) in ddtheta.iter_mut().zip(&self.tau_hat) {
-                *a += th;
-            }
-        } else {
-            self.controller.torque(&self.model, t, x, theta, dtheta, &mut self.tau, &mut self.tau_hat, s)?;
-            self.plant.forward_dynamics(theta, dtheta, &self.tau, ddtheta, self.algorithm, &mut self.ws)?;
-        }
-        for i in 0..n {
-            dx[i] = s.qd[i] - theta[i];
-        }
+        self.rhs_checked(t, u, du);
         Ok(())
     }
 }

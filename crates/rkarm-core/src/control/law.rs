@@ -5,23 +5,24 @@
 
 use super::reference::Reference;
 use crate::error::{CoreError, Result};
-use crate::models::{ChainWorkspace, PlanarChain};
+use crate::models::{Lanes, PlanarChain, Real};
 
-/// Per-joint gain vectors (length n each).
+/// Per-joint gain vectors (length n each), in `f64`, or in [`Lanes`] for a
+/// pack of runs evaluated together (see [`Law::pack`]).
 #[derive(Debug, Clone, PartialEq)]
-pub enum Law {
+pub enum Law<T = f64> {
     /// Baccouch & Sun (2024), section 5: tau_hat = Kp e + Kd e' + Ki x is the
     /// commanded joint acceleration correction, theta'' = -M^-1 (c + G) + tau_hat,
     /// so the applied torque is tau = M(theta) tau_hat. (The paper writes
     /// -Kd theta' for a constant target; e' = -theta' there.)
-    PaperPid { kp: Vec<f64>, kd: Vec<f64>, ki: Vec<f64> },
+    PaperPid { kp: Vec<T>, kd: Vec<T>, ki: Vec<T> },
     /// A conventional PID on torque: tau = Kp e + Kd e' + Ki x.
-    Pid { kp: Vec<f64>, kd: Vec<f64>, ki: Vec<f64> },
+    Pid { kp: Vec<T>, kd: Vec<T>, ki: Vec<T> },
     /// PD with gravity compensation: tau = Kp e + Kd e' + G(theta).
-    PdGravity { kp: Vec<f64>, kd: Vec<f64> },
+    PdGravity { kp: Vec<T>, kd: Vec<T> },
     /// Computed torque: tau = M(theta) (theta_d'' + Kd e' + Kp e + Ki x) + c + G,
     /// by the O(n) inverse dynamics of the controller's model.
-    ComputedTorque { kp: Vec<f64>, kd: Vec<f64>, ki: Vec<f64> },
+    ComputedTorque { kp: Vec<T>, kd: Vec<T>, ki: Vec<T> },
     /// Sliding mode (variable structure) with a boundary layer: per joint the
     /// surface s = e' + lambda e, and theta''_cmd = theta_d'' + lambda e' +
     /// k sat(s / phi), applied through the controller's model:
@@ -29,10 +30,10 @@ pub enum Law {
     /// switching part). sat is the saturation; phi = 0 is the sign function
     /// (chattering). On the nominal model s' = -k sat(s/phi); with model
     /// error k must dominate the error's acceleration.
-    SlidingMode { lambda: Vec<f64>, k: Vec<f64>, phi: Vec<f64> },
+    SlidingMode { lambda: Vec<T>, k: Vec<T>, phi: Vec<T> },
 }
 
-impl Law {
+impl<T> Law<T> {
     pub fn name(&self) -> &'static str {
         match self {
             Law::PaperPid { .. } => "paper-pid",
@@ -43,7 +44,7 @@ impl Law {
         }
     }
 
-    fn gains(&self) -> Vec<(&'static str, &[f64])> {
+    fn gains(&self) -> Vec<(&'static str, &[T])> {
         match self {
             Law::PaperPid { kp, kd, ki } | Law::Pid { kp, kd, ki } | Law::ComputedTorque { kp, kd, ki } => {
                 vec![("controller.kp", kp), ("controller.kd", kd), ("controller.ki", ki)]
@@ -102,17 +103,6 @@ impl Controller {
     }
 }
 
-/// sat(s / phi), the sign of s for phi = 0.
-fn saturation(s: f64, phi: f64) -> f64 {
-    if phi > 0.0 {
-        (s / phi).clamp(-1.0, 1.0)
-    } else if s == 0.0 {
-        0.0
-    } else {
-        s.signum()
-    }
-}
-
 fn check(name: &str, v: &[f64], n: usize, ok: impl Fn(f64) -> bool, what: &str) -> Result<()> {
     if v.len() != n {
         return Err(CoreError::invalid(name, format!("expected {n} entries (one per joint), found {}", v.len())));
@@ -123,21 +113,23 @@ fn check(name: &str, v: &[f64], n: usize, ok: impl Fn(f64) -> bool, what: &str) 
     }
 }
 
-/// Scratch space of one law evaluation (no allocation per call).
+/// Scratch space of one law evaluation (no allocation per call): the
+/// reference at t and the law's work vectors.
 #[derive(Debug, Clone)]
-pub(crate) struct LawScratch {
-    pub qd: Vec<f64>,
-    pub dqd: Vec<f64>,
-    pub ddqd: Vec<f64>,
-    pub v: Vec<f64>,
-    pub zeros: Vec<f64>,
-    pub g: Vec<f64>,
-    pub ws: ChainWorkspace<f64>,
+pub(crate) struct LawScratch<T = f64> {
+    pub qd: Vec<T>,
+    pub dqd: Vec<T>,
+    pub ddqd: Vec<T>,
+    pub v: Vec<T>,
+    pub zeros: Vec<T>,
+    pub g: Vec<T>,
+    /// The inverse dynamics' joint accelerations.
+    pub acc: Vec<[T; 2]>,
 }
 
-impl LawScratch {
-    pub fn new(n: usize) -> LawScratch {
-        let z = vec![0.0; n];
+impl<T: Real> LawScratch<T> {
+    pub fn new(n: usize) -> LawScratch<T> {
+        let z = vec![T::splat(0.0); n];
         LawScratch {
             qd: z.clone(),
             dqd: z.clone(),
@@ -145,100 +137,119 @@ impl LawScratch {
             v: z.clone(),
             zeros: z.clone(),
             g: z,
-            ws: ChainWorkspace::new(n),
+            acc: vec![[T::splat(0.0); 2]; n],
         }
     }
 }
 
-impl Controller {
-    /// The applied torque tau (limited) and, for the paper's PID, tau_hat
-    /// (NaN for the other laws), at (t, x, theta, theta'), using `model`.
-    /// `s.qd`, `s.dqd` hold the reference afterwards.
+impl Law {
+    /// The laws of N runs of the same kind as one law over [`Lanes`] (None
+    /// if the kinds or the numbers of joints differ).
+    pub fn pack<const N: usize>(laws: &[&Law; N]) -> Option<Law<Lanes<N>>> {
+        let first = laws[0];
+        let n = first.gains().first().map_or(0, |(_, g)| g.len());
+        let same = laws.iter().all(|l| {
+            std::mem::discriminant(*l) == std::mem::discriminant(first) && l.gains().iter().all(|(_, g)| g.len() == n)
+        });
+        if !same {
+            return None;
+        }
+        // gain vector j of every run, joint by joint, into lanes
+        let column = |j: usize| -> Vec<Lanes<N>> {
+            (0..n).map(|i| Lanes(std::array::from_fn(|r| laws[r].gains()[j].1[i]))).collect()
+        };
+        Some(match first {
+            Law::PaperPid { .. } => Law::PaperPid { kp: column(0), kd: column(1), ki: column(2) },
+            Law::Pid { .. } => Law::Pid { kp: column(0), kd: column(1), ki: column(2) },
+            Law::PdGravity { .. } => Law::PdGravity { kp: column(0), kd: column(1) },
+            Law::ComputedTorque { .. } => Law::ComputedTorque { kp: column(0), kd: column(1), ki: column(2) },
+            Law::SlidingMode { .. } => Law::SlidingMode { lambda: column(0), k: column(1), phi: column(2) },
+        })
+    }
+}
+
+impl<T: Real> Law<T> {
+    /// The law's torque tau (before limits) and, for the paper's PID,
+    /// tau_hat (NaN for the other laws), at (x, theta, theta') with the
+    /// reference at t in `s` and `trig[k] = [cos, sin] theta_k`, using the
+    /// controller's `model`. Every slice has length n.
     // the laws index gains, reference and state together: plain index loops read best
     #[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
+    #[inline(always)]
     pub(crate) fn torque(
         &self,
         model: &PlanarChain,
-        t: f64,
-        x: &[f64],
-        theta: &[f64],
-        dtheta: &[f64],
-        tau: &mut [f64],
-        tau_hat: &mut [f64],
-        s: &mut LawScratch,
-    ) -> Result<()> {
-        self.reference.eval(t, &mut s.qd, &mut s.dqd, &mut s.ddqd);
+        trig: &[[T; 2]],
+        x: &[T],
+        theta: &[T],
+        dtheta: &[T],
+        tau: &mut [T],
+        tau_hat: &mut [T],
+        s: &mut LawScratch<T>,
+    ) {
         let n = theta.len();
-        let pid = |kp: &[f64], kd: &[f64], ki: Option<&[f64]>, i: usize, s: &LawScratch| {
-            let mut u = kp[i] * (s.qd[i] - theta[i]) + kd[i] * (s.dqd[i] - dtheta[i]);
-            if let Some(ki) = ki {
-                u += ki[i] * x[i];
-            }
-            u
-        };
-        tau_hat.fill(f64::NAN);
-        match &self.law {
-            Law::PaperPid { kp, kd, ki } => {
-                for i in 0..n {
-                    tau_hat[i] = pid(kp, kd, Some(ki), i, s);
-                }
+        tau_hat.fill(T::splat(f64::NAN));
+        match self {
+            Law::PaperPid { .. } => {
+                self.torque_hat(x, theta, dtheta, tau_hat, s);
                 // M tau_hat = ID(theta, 0, tau_hat) - G(theta)
-                model.inverse_dynamics(theta, &s.zeros, tau_hat, tau, &mut s.ws)?;
-                model.gravity(theta, &mut s.g)?;
+                model.inverse_dynamics_loaded(trig, &s.zeros, tau_hat, tau, &mut s.acc);
+                model.gravity_loaded(trig, &mut s.g);
                 for (t, g) in tau.iter_mut().zip(&s.g) {
-                    *t -= g;
+                    *t -= *g;
                 }
             }
             Law::Pid { kp, kd, ki } => {
                 for i in 0..n {
-                    tau[i] = pid(kp, kd, Some(ki), i, s);
+                    tau[i] = ki[i].mul_add(x[i], pd(kp[i], kd[i], i, s, theta, dtheta));
                 }
             }
             Law::PdGravity { kp, kd } => {
-                model.gravity(theta, &mut s.g)?;
+                model.gravity_loaded(trig, &mut s.g);
                 for i in 0..n {
-                    tau[i] = pid(kp, kd, None, i, s) + s.g[i];
+                    tau[i] = pd(kp[i], kd[i], i, s, theta, dtheta) + s.g[i];
                 }
             }
             Law::ComputedTorque { kp, kd, ki } => {
                 for i in 0..n {
-                    let v = s.ddqd[i] + pid(kp, kd, Some(ki), i, s);
+                    let v = s.ddqd[i] + ki[i].mul_add(x[i], pd(kp[i], kd[i], i, s, theta, dtheta));
                     s.v[i] = v;
                 }
-                model.inverse_dynamics(theta, dtheta, &s.v, tau, &mut s.ws)?;
+                model.inverse_dynamics_loaded(trig, dtheta, &s.v, tau, &mut s.acc);
             }
             Law::SlidingMode { lambda, k, phi } => {
                 for i in 0..n {
                     let (e, de) = (s.qd[i] - theta[i], s.dqd[i] - dtheta[i]);
-                    let surface = de + lambda[i] * e;
-                    s.v[i] = s.ddqd[i] + lambda[i] * de + k[i] * saturation(surface, phi[i]);
+                    let surface = lambda[i].mul_add(e, de);
+                    s.v[i] = k[i].mul_add(surface.saturate(phi[i]), lambda[i].mul_add(de, s.ddqd[i]));
                 }
-                model.inverse_dynamics(theta, dtheta, &s.v, tau, &mut s.ws)?;
+                model.inverse_dynamics_loaded(trig, dtheta, &s.v, tau, &mut s.acc);
             }
         }
-        if let Some(lim) = &self.torque_limit {
-            for (t, l) in tau.iter_mut().zip(lim) {
-                *t = t.clamp(-l, *l);
-            }
-        }
-        Ok(())
     }
 
-    /// The paper's PID only: the reference into `s` and tau_hat, without forming tau.
-    pub(crate) fn torque_hat_only(
-        &self,
-        t: f64,
-        x: &[f64],
-        theta: &[f64],
-        dtheta: &[f64],
-        tau_hat: &mut [f64],
-        s: &mut LawScratch,
-    ) {
-        self.reference.eval(t, &mut s.qd, &mut s.dqd, &mut s.ddqd);
-        if let Law::PaperPid { kp, kd, ki } = &self.law {
+    /// The paper's PID only: tau_hat = Kp e + Kd e' + Ki x (the reference in `s`).
+    #[inline(always)]
+    pub(crate) fn torque_hat(&self, x: &[T], theta: &[T], dtheta: &[T], tau_hat: &mut [T], s: &LawScratch<T>) {
+        if let Law::PaperPid { kp, kd, ki } = self {
             for i in 0..theta.len() {
-                tau_hat[i] = kp[i] * (s.qd[i] - theta[i]) + kd[i] * (s.dqd[i] - dtheta[i]) + ki[i] * x[i];
+                tau_hat[i] = ki[i].mul_add(x[i], pd(kp[i], kd[i], i, s, theta, dtheta));
             }
         }
+    }
+}
+
+/// Kp e + Kd e' of joint i (a function, not a closure, so that it inlines
+/// into the SIMD kernels and takes their instruction set).
+#[inline(always)]
+fn pd<T: Real>(kp: T, kd: T, i: usize, s: &LawScratch<T>, theta: &[T], dtheta: &[T]) -> T {
+    kp.mul_add(s.qd[i] - theta[i], kd * (s.dqd[i] - dtheta[i]))
+}
+
+/// |tau_i| <= limit_i, in place.
+#[inline(always)]
+pub(crate) fn apply_limit<T: Real>(tau: &mut [T], limit: &[T]) {
+    for (t, l) in tau.iter_mut().zip(limit) {
+        *t = t.clamp_abs(*l);
     }
 }

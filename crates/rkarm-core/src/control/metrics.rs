@@ -42,53 +42,126 @@ pub const SETTLING_BAND: f64 = 0.02;
 /// Metrics of joint `i` of an n-joint record: `t` (m), `theta` and `tau`
 /// time-major (m x n), `target` the final reference value of the joint.
 pub fn joint_metrics(t: &[f64], theta: &[f64], tau: &[f64], n: usize, i: usize, target: f64) -> JointMetrics {
-    let m = t.len();
-    let q = |k: usize| theta[k * n + i];
-    let nan = f64::NAN;
-    if m == 0 {
-        return JointMetrics::NAN;
+    let mut acc = MetricsAccumulator::new(target);
+    for (k, &tk) in t.iter().enumerate() {
+        acc.push(tk, theta[k * n + i], tau[k * n + i]);
     }
-    let d = target - q(0);
-    let peak_torque = (0..m).map(|k| tau[k * n + i].abs()).fold(0.0, f64::max);
-    let iae = (1..m).map(|k| 0.5 * (t[k] - t[k - 1]) * ((target - q(k)).abs() + (target - q(k - 1)).abs())).sum();
-    let steady_state_error = (target - q(m - 1)).abs();
-    if d == 0.0 {
-        return JointMetrics {
-            rise_time: nan,
-            settling_time: nan,
-            overshoot_percent: 0.0,
+    acc.finish()
+}
+
+/// The figures of [`joint_metrics`] built record by record, so that a run
+/// needs no stored trajectory for them (a batch keeps only this).
+#[derive(Debug, Clone, Copy)]
+pub struct MetricsAccumulator {
+    target: f64,
+    records: u64,
+    t0: f64,
+    q0: f64,
+    /// 1 / d, d = target - q0 (the step).
+    inv_step: f64,
+    /// The previous record: t, |target - q|, progress p = (q - q0) / d.
+    prev: (f64, f64, f64),
+    peak_torque: f64,
+    iae: f64,
+    overshoot: f64,
+    /// Where p first reached 0.1 and 0.9 (NaN until it does).
+    crossings: [f64; 2],
+    /// The last record outside the settling band (t, |p - 1|), and the one after it.
+    last_outside: Option<(f64, f64)>,
+    after_outside: Option<(f64, f64)>,
+}
+
+const RISE_LEVELS: [f64; 2] = [0.1, 0.9];
+
+impl MetricsAccumulator {
+    pub fn new(target: f64) -> MetricsAccumulator {
+        MetricsAccumulator {
+            target,
+            records: 0,
+            t0: f64::NAN,
+            q0: f64::NAN,
+            inv_step: f64::NAN,
+            prev: (f64::NAN, f64::NAN, f64::NAN),
+            peak_torque: 0.0,
+            iae: 0.0,
+            overshoot: 0.0,
+            crossings: [f64::NAN; 2],
+            last_outside: None,
+            after_outside: None,
+        }
+    }
+
+    /// Add the record (t, theta, tau) of the joint; times increase.
+    #[inline]
+    pub fn push(&mut self, t: f64, q: f64, tau: f64) {
+        if self.records == 0 {
+            (self.t0, self.q0) = (t, q);
+            self.inv_step = 1.0 / (self.target - q);
+        }
+        let err = (self.target - q).abs();
+        let p = (q - self.q0) * self.inv_step;
+        self.peak_torque = self.peak_torque.max(tau.abs());
+        self.overshoot = self.overshoot.max(p - 1.0);
+        if self.records > 0 {
+            let (tp, errp, pp) = self.prev;
+            self.iae += 0.5 * (t - tp) * (err + errp);
+            for (crossing, level) in self.crossings.iter_mut().zip(RISE_LEVELS) {
+                if crossing.is_nan() && p >= level {
+                    // linear interpolation between the records around the crossing
+                    let w = if p > pp { (level - pp) / (p - pp) } else { 1.0 };
+                    *crossing = tp + w * (t - tp);
+                }
+            }
+        }
+        let off = (p - 1.0).abs();
+        if off > SETTLING_BAND {
+            (self.last_outside, self.after_outside) = (Some((t, off)), None);
+        } else if self.last_outside.is_some() && self.after_outside.is_none() {
+            self.after_outside = Some((t, off));
+        }
+        self.prev = (t, err, p);
+        self.records += 1;
+    }
+
+    /// The figures of the records so far.
+    pub fn finish(&self) -> JointMetrics {
+        if self.records == 0 {
+            return JointMetrics::NAN;
+        }
+        let (_, steady_state_error, _) = self.prev;
+        let (peak_torque, iae) = (self.peak_torque, self.iae);
+        if self.inv_step.is_infinite() {
+            // d = 0: the joint starts on its target
+            let nan = f64::NAN;
+            let overshoot_percent = 0.0;
+            return JointMetrics {
+                rise_time: nan,
+                settling_time: nan,
+                overshoot_percent,
+                steady_state_error,
+                peak_torque,
+                iae,
+            };
+        }
+        let settling_time = match (self.last_outside, self.after_outside) {
+            (None, _) => 0.0,
+            // the last record is outside the band
+            (Some(_), None) => f64::NAN,
+            (Some((ta, a)), Some((tb, b))) => {
+                // interpolate where the response enters the band for the last time
+                let w = if a > b { (a - SETTLING_BAND) / (a - b) } else { 1.0 };
+                ta + w * (tb - ta) - self.t0
+            }
+        };
+        JointMetrics {
+            rise_time: self.crossings[1] - self.crossings[0],
+            settling_time,
+            overshoot_percent: 100.0 * self.overshoot,
             steady_state_error,
             peak_torque,
             iae,
-        };
+        }
     }
-    // progress along the step: 0 at the start, 1 on target
-    let p = |k: usize| (q(k) - q(0)) / d;
-    let crossing = |level: f64| -> f64 {
-        for k in 1..m {
-            if p(k) >= level {
-                let (a, b) = (p(k - 1), p(k));
-                let w = if b > a { (level - a) / (b - a) } else { 1.0 };
-                return t[k - 1] + w * (t[k] - t[k - 1]);
-            }
-        }
-        nan
-    };
-    let rise_time = crossing(0.9) - crossing(0.1);
-    let overshoot_percent = 100.0 * (0..m).map(|k| p(k) - 1.0).fold(0.0, f64::max);
-    let band = SETTLING_BAND;
-    let outside = |k: usize| (p(k) - 1.0).abs() > band;
-    let settling_time = match (0..m).rev().find(|&k| outside(k)) {
-        None => 0.0,
-        Some(k) if k == m - 1 => nan,
-        Some(k) => {
-            // interpolate where the response enters the band for the last time
-            let (a, b) = ((p(k) - 1.0).abs(), (p(k + 1) - 1.0).abs());
-            let w = if a > b { (a - band) / (a - b) } else { 1.0 };
-            t[k] + w * (t[k + 1] - t[k]) - t[0]
-        }
-    };
-    JointMetrics { rise_time, settling_time, overshoot_percent, steady_state_error, peak_torque, iae }
 }
 
 #[cfg(test)]

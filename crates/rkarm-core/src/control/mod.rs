@@ -7,10 +7,12 @@
 //! [`closed_loop`] the arm under a controller as an `OdeSystem` with state
 //! [x, theta, theta']; [`simulate`] whole runs, continuous or
 //! sampled-and-held, with the torques recorded; [`metrics`] per-joint
-//! step-response figures; [`batch`] many runs in parallel (rayon).
+//! step-response figures; [`batch`] many runs in parallel (rayon), packs of
+//! them in SIMD lanes by [`lanes`].
 
 pub mod batch;
 pub mod closed_loop;
+pub mod lanes;
 pub mod law;
 pub mod metrics;
 pub mod reference;

@@ -182,3 +182,99 @@ fn a_batch_equals_its_runs_one_by_one() {
     let runs = simulate_batch(&rk4(), &loops, &u0s, &opts, &stop, &AtomicUsize::new(0)).unwrap();
     assert!(runs.iter().all(|r| r.status == Status::Interrupted));
 }
+
+/// Every law kind, limits on some runs only, per-run quintic paths, an FSAL
+/// tableau, records on the grid: a pack (runs in SIMD lanes) gives each run's
+/// one-by-one result bit for bit. The reference is the single-run path.
+#[test]
+fn packs_equal_their_runs_one_by_one_for_every_law() {
+    use std::sync::atomic::{AtomicBool, AtomicUsize};
+    let width = lanes::lane_width();
+    let runs = if width == 0 { 4 } else { width };
+    let gain = |r: usize, base: f64| vec![base * (1.0 + 0.15 * r as f64), base, base * 0.5];
+    let law = |kind: usize, r: usize| match kind {
+        0 => Law::PaperPid { kp: gain(r, 30.0), kd: gain(r, 10.0), ki: gain(r, 5.0) },
+        1 => Law::Pid { kp: gain(r, 60.0), kd: gain(r, 20.0), ki: gain(r, 1.0) },
+        2 => Law::PdGravity { kp: gain(r, 60.0), kd: gain(r, 20.0) },
+        3 => Law::ComputedTorque { kp: gain(r, 100.0), kd: gain(r, 20.0), ki: gain(r, 0.0) },
+        _ => Law::SlidingMode { lambda: gain(r, 5.0), k: gain(r, 4.0), phi: vec![0.1, 0.0, 0.05] },
+    };
+    let dopri = Scheme::Tableau(Tableau::from_spec(find("DOPRI5").unwrap()));
+    for kind in 0..5 {
+        for (scheme, limited) in [(rk4(), false), (rk4(), true), (dopri.clone(), kind == 3)] {
+            let loops: Vec<ClosedLoop> = (0..runs)
+                .map(|r| {
+                    let to = vec![HALF_PI - 0.1 * r as f64, 0.2, 0.0];
+                    let reference = Reference::Quintic { from: vec![-HALF_PI; 3], to, t0: 0.0, duration: 1.0 };
+                    let mut c = Controller::new(law(kind, r), reference);
+                    if limited && r % 2 == 0 {
+                        c.torque_limit = Some(vec![40.0, 15.0, 5.0]);
+                    }
+                    ClosedLoop::new(three_link(), c).unwrap()
+                })
+                .collect();
+            let u0s = vec![u0(); runs];
+            let stepping = Stepping::Fixed { h: 0.01 };
+            let ts = [0.0, 0.5, 0.5, 1.5];
+            let opts = BatchOptions { span: (0.0, 1.5), stepping: &stepping, t_eval: Some(&ts), threads: 1 };
+            let abort = AtomicBool::new(false);
+            if width > 0 && !limited {
+                let plan = lanes::PackPlan::new(&scheme, &opts).expect("a fixed-step tableau packs");
+                assert!(lanes::run_pack(&plan, &loops, &u0s, &abort).is_some(), "kind {kind} did not pack");
+            }
+            let batch = simulate_batch(&scheme, &loops, &u0s, &opts, &abort, &AtomicUsize::new(0)).unwrap();
+            for (r, (sys, run)) in loops.iter().zip(&batch).enumerate() {
+                let mut one = sys.clone();
+                let every = simulate(&scheme, &mut one, (0.0, 1.5), &u0(), &stepping, None, &mut || true).unwrap();
+                let what = format!("law {kind}, limited {limited}, run {r}");
+                assert_eq!(run.status, Status::Finished, "{what}: {}", run.message);
+                assert_eq!(
+                    run.u_end.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                    every.u_end.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                    "{what}"
+                );
+                assert_eq!((run.nsteps, run.nfev), (every.nsteps, every.nfev), "{what}");
+                let target = sys.controller().reference.final_value();
+                assert_eq!(format!("{:?}", run.metrics), format!("{:?}", batch::metrics_of(&every, target)), "{what}");
+                let (t, u, tau) = run.records.as_ref().unwrap();
+                let picked: Vec<usize> = [0, 50, 50, 150].into();
+                assert_eq!(t, &picked.iter().map(|&k| every.t[k]).collect::<Vec<_>>(), "{what}");
+                let rows = |v: &[f64], w: usize| {
+                    picked.iter().flat_map(|&k| v[w * k..w * (k + 1)].to_vec()).collect::<Vec<_>>()
+                };
+                assert_eq!(u, &rows(&every.u, 9), "{what}");
+                assert_eq!(tau, &rows(&every.tau, 3), "{what}");
+            }
+        }
+    }
+}
+
+/// A run of a pack that diverges makes the pack give up: every run of it is
+/// then the one-by-one run (the diverging one with its status and message).
+#[test]
+fn a_pack_with_a_diverging_run_falls_back_to_one_by_one() {
+    use std::sync::atomic::{AtomicBool, AtomicUsize};
+    let runs = lanes::lane_width().max(2);
+    let loops: Vec<ClosedLoop> = (0..runs)
+        .map(|r| {
+            let k = if r == 1 { -20.0 } else { 20.0 + r as f64 };
+            let law = Law::Pid { kp: vec![k; 3], kd: vec![k / 4.0; 3], ki: vec![0.0; 3] };
+            ClosedLoop::new(three_link(), Controller::new(law, Reference::SetPoint(vec![0.0; 3]))).unwrap()
+        })
+        .collect();
+    let u0s = vec![u0(); runs];
+    let stepping = Stepping::Fixed { h: 0.01 };
+    let opts = BatchOptions { span: (0.0, 30.0), stepping: &stepping, t_eval: None, threads: 1 };
+    let abort = AtomicBool::new(false);
+    let scheme = rk4();
+    let plan = lanes::PackPlan::new(&scheme, &opts).unwrap();
+    assert!(lanes::run_pack(&plan, &loops, &u0s, &abort).is_none());
+    let batch = simulate_batch(&rk4(), &loops, &u0s, &opts, &abort, &AtomicUsize::new(0)).unwrap();
+    assert_eq!(batch[1].status, Status::Failed);
+    assert!(batch[1].message.contains("diverged"), "{}", batch[1].message);
+    for (sys, run) in loops.iter().zip(&batch) {
+        let mut one = sys.clone();
+        let every = simulate(&rk4(), &mut one, (0.0, 30.0), &u0(), &stepping, None, &mut || true).unwrap();
+        assert_eq!((&run.u_end, run.t_stop, &run.message), (&every.u_end, every.t_stop, &every.message));
+    }
+}

@@ -7,7 +7,7 @@
 //! n x n, row-major; points are `[x, y]`.
 
 use super::forward::ChainWorkspace;
-use super::{Scalar, STANDARD_GRAVITY};
+use super::{Real, Scalar, STANDARD_GRAVITY};
 use crate::error::{CoreError, Result};
 
 /// A planar chain of n massless links with point masses at the link ends.
@@ -259,19 +259,45 @@ impl PlanarChain {
         check_len("tau", tau, n)?;
         ws.fit(n);
         ws.load_trig(theta);
-        let mut a = [T::zero(), T::zero()];
-        for i in 0..n {
-            let [c, s] = ws.trig[i];
-            let (at, ar) = (ddtheta[i] * self.lengths[i], dtheta[i] * dtheta[i] * self.lengths[i]);
-            a = [a[0] - s * at - c * ar, a[1] + c * at - s * ar];
-            ws.vec2[i] = [a[0], a[1] + self.g];
-        }
-        let mut f = [T::zero(), T::zero()];
-        for k in (0..n).rev() {
-            let [c, s] = ws.trig[k];
-            f = [f[0] + ws.vec2[k][0] * self.masses[k], f[1] + ws.vec2[k][1] * self.masses[k]];
-            tau[k] = (c * f[1] - s * f[0]) * self.lengths[k];
-        }
+        self.inverse_dynamics_loaded(&ws.trig, dtheta, ddtheta, tau, &mut ws.vec2);
         Ok(())
+    }
+
+    /// The recursion of [`PlanarChain::inverse_dynamics`] from
+    /// `trig[k] = [cos theta_k, sin theta_k]`, every slice of length n;
+    /// `acc` is scratch (length n).
+    #[inline(always)]
+    pub(crate) fn inverse_dynamics_loaded<T: Real>(
+        &self,
+        trig: &[[T; 2]],
+        dtheta: &[T],
+        ddtheta: &[T],
+        tau: &mut [T],
+        acc: &mut [[T; 2]],
+    ) {
+        let z = T::splat(0.0);
+        let mut a = [z, z];
+        for i in 0..self.n() {
+            let [c, s] = trig[i];
+            let (at, ar) = (ddtheta[i] * self.lengths[i], dtheta[i] * dtheta[i] * self.lengths[i]);
+            // mul_add fuses only in Lanes (Real::mul_add): for f64 these are the formulas as written
+            a = [(-c).mul_add(ar, (-s).mul_add(at, a[0])), (-s).mul_add(ar, c.mul_add(at, a[1]))];
+            acc[i] = [a[0], a[1] + self.g];
+        }
+        let mut f = [z, z];
+        for k in (0..self.n()).rev() {
+            let [c, s] = trig[k];
+            let m = T::splat(self.masses[k]);
+            f = [acc[k][0].mul_add(m, f[0]), acc[k][1].mul_add(m, f[1])];
+            tau[k] = c.mul_add(f[1], -(s * f[0])) * self.lengths[k];
+        }
+    }
+
+    /// G_k = g l_k S_k cos theta_k from `trig` (length n each).
+    #[inline(always)]
+    pub(crate) fn gravity_loaded<T: Real>(&self, trig: &[[T; 2]], out: &mut [T]) {
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = trig[k][0] * (self.g * self.lengths[k] * self.tail[k]);
+        }
     }
 }

@@ -28,7 +28,7 @@
 //! a_k. The pivot l_k^2 e.P e >= l_k^2 m_k > 0.
 
 use super::chain::{check_len, PlanarChain};
-use super::Scalar;
+use super::{Real, Scalar};
 use crate::error::{CoreError, Result};
 
 /// How [`PlanarChain::forward_dynamics`] solves for theta''.
@@ -65,10 +65,10 @@ pub struct ChainWorkspace<T> {
     rhs: Vec<T>,
 }
 
-impl<T: Scalar> ChainWorkspace<T> {
+impl<T: Real> ChainWorkspace<T> {
     /// Scratch space for a chain of `n` links.
     pub fn new(n: usize) -> ChainWorkspace<T> {
-        let z = T::zero();
+        let z = T::splat(0.0);
         ChainWorkspace {
             n,
             trig: vec![[z; 2]; n],
@@ -92,6 +92,17 @@ impl<T: Scalar> ChainWorkspace<T> {
         }
     }
 
+    /// `[cos theta_k, sin theta_k]`, as the O(n) routines read them.
+    pub(crate) fn trig_mut(&mut self) -> &mut [[T; 2]] {
+        &mut self.trig
+    }
+
+    pub(crate) fn trig(&self) -> &[[T; 2]] {
+        &self.trig
+    }
+}
+
+impl<T: Scalar> ChainWorkspace<T> {
     pub(super) fn load_trig(&mut self, theta: &[T]) {
         for (t, th) in self.trig.iter_mut().zip(theta) {
             let (s, c) = th.sin_cos();
@@ -124,18 +135,27 @@ impl PlanarChain {
         ws.load_trig(theta);
         match algorithm {
             Algorithm::ArticulatedBody => {
-                self.articulated_inward(dtheta, tau, ws);
-                self.articulated_outward(dtheta, tau, ddtheta, ws);
+                self.articulated(dtheta, tau, ddtheta, ws);
                 Ok(())
             }
             Algorithm::MassMatrix => self.mass_matrix_solve(dtheta, tau, ddtheta, ws),
         }
     }
 
+    /// The O(n) forward dynamics with `ws.trig` already loaded for theta and
+    /// every slice of length n (the closed loop's entry: it loads the trig
+    /// once for the law and the plant, and checks the lengths once).
+    #[inline(always)]
+    pub(crate) fn articulated<T: Real>(&self, dtheta: &[T], tau: &[T], ddtheta: &mut [T], ws: &mut ChainWorkspace<T>) {
+        self.articulated_inward(dtheta, tau, ws);
+        self.articulated_outward(dtheta, tau, ddtheta, ws);
+    }
+
     /// Inward pass: P_k into `ws.inertia[k]`, p_k into `ws.vec2[k]`, the
     /// reciprocal pivot into `ws.inv_pivot[k]`.
-    fn articulated_inward<T: Scalar>(&self, dtheta: &[T], tau: &[T], ws: &mut ChainWorkspace<T>) {
-        let z = T::zero();
+    #[inline(always)]
+    fn articulated_inward<T: Real>(&self, dtheta: &[T], tau: &[T], ws: &mut ChainWorkspace<T>) {
+        let z = T::splat(0.0);
         let (mut phi, mut beta) = ([z; 3], [z; 2]);
         for k in (0..self.n()).rev() {
             let (m, l) = (self.masses()[k], self.lengths()[k]);
@@ -144,36 +164,38 @@ impl PlanarChain {
             let pv = [beta[0], beta[1] + self.g() * m];
             ws.inertia[k] = pm;
             ws.vec2[k] = pv;
-            let pe = [pm[1] * c - pm[0] * s, pm[2] * c - pm[1] * s];
-            let inv_epe = (pe[1] * c - pe[0] * s).recip();
+            // written with mul_add, which fuses only in Lanes (Real::mul_add): the same numbers for f64
+            let pe = [pm[1].mul_add(c, -(pm[0] * s)), pm[2].mul_add(c, -(pm[1] * s))];
+            let inv_epe = pe[1].mul_add(c, -(pe[0] * s)).recip();
             let inv_l = self.inv_lengths()[k];
             ws.inv_pivot[k] = inv_epe * (inv_l * inv_l);
             let (pe0, pe1) = (pe[0] * inv_epe, pe[1] * inv_epe);
-            phi = [pm[0] - pe[0] * pe0, pm[1] - pe[0] * pe1, pm[2] - pe[1] * pe1];
+            phi = [(-pe[0]).mul_add(pe0, pm[0]), (-pe[0]).mul_add(pe1, pm[1]), (-pe[1]).mul_add(pe1, pm[2])];
             let w2l = dtheta[k] * dtheta[k] * (-l);
             let kappa = [c * w2l, s * w2l];
-            let r = tau[k] * inv_l - (pv[1] * c - pv[0] * s);
+            let r = tau[k].mul_add(T::splat(inv_l), -pv[1].mul_add(c, -(pv[0] * s)));
             beta = [
-                phi[0] * kappa[0] + phi[1] * kappa[1] + pv[0] + pe0 * r,
-                phi[1] * kappa[0] + phi[2] * kappa[1] + pv[1] + pe1 * r,
+                pe0.mul_add(r, phi[0].mul_add(kappa[0], phi[1] * kappa[1]) + pv[0]),
+                pe1.mul_add(r, phi[1].mul_add(kappa[0], phi[2] * kappa[1]) + pv[1]),
             ];
         }
     }
 
     /// Outward pass: theta''_k and the joint accelerations a_k.
-    fn articulated_outward<T: Scalar>(&self, dtheta: &[T], tau: &[T], ddtheta: &mut [T], ws: &ChainWorkspace<T>) {
-        let mut a = [T::zero(); 2];
+    #[inline(always)]
+    fn articulated_outward<T: Real>(&self, dtheta: &[T], tau: &[T], ddtheta: &mut [T], ws: &ChainWorkspace<T>) {
+        let mut a = [T::splat(0.0); 2];
         for k in 0..self.n() {
             let l = self.lengths()[k];
             let [c, s] = ws.trig[k];
             let (pm, pv) = (ws.inertia[k], ws.vec2[k]);
             let w2l = dtheta[k] * dtheta[k] * (-l);
-            let b = [a[0] + c * w2l, a[1] + s * w2l];
-            let f = [pm[0] * b[0] + pm[1] * b[1] + pv[0], pm[1] * b[0] + pm[2] * b[1] + pv[1]];
-            let dd = (tau[k] - (f[1] * c - f[0] * s) * l) * ws.inv_pivot[k];
+            let b = [c.mul_add(w2l, a[0]), s.mul_add(w2l, a[1])];
+            let f = [pm[0].mul_add(b[0], pm[1] * b[1]) + pv[0], pm[1].mul_add(b[0], pm[2] * b[1]) + pv[1]];
+            let dd = (-f[1].mul_add(c, -(f[0] * s))).mul_add(T::splat(l), tau[k]) * ws.inv_pivot[k];
             ddtheta[k] = dd;
             let dl = dd * l;
-            a = [b[0] - s * dl, b[1] + c * dl];
+            a = [(-s).mul_add(dl, b[0]), c.mul_add(dl, b[1])];
         }
     }
 

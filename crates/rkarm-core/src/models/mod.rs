@@ -47,7 +47,9 @@ pub mod arm;
 pub mod chain;
 pub mod forward;
 pub mod joints;
+pub mod lanes;
 pub mod linearize;
+pub mod trig;
 
 #[cfg(test)]
 mod tests;
@@ -58,6 +60,7 @@ pub use forward::{Algorithm, ChainWorkspace};
 pub use joints::{
     absolute_to_relative, relative_to_absolute, torque_absolute_to_relative, torque_relative_to_absolute,
 };
+pub use lanes::{Lanes, Real};
 pub use linearize::Linearizer;
 
 /// The scalar type of the dynamics: `f64`, or any `num-dual` dual number over

@@ -1,0 +1,406 @@
+//! Packs of runs integrated side by side, one run per SIMD lane.
+//!
+//! A batch of gain sets or initial states is many runs of one arm under one
+//! kind of law with one fixed-step method. Such runs share every branch, so
+//! N of them step together: each number of a run becomes a [`Lanes<N>`]
+//! and the closed loop's arithmetic ([`LoopCore`], the same code the single
+//! run uses) works on N runs per instruction. Each lane computes exactly what
+//! its run computes alone (the same IEEE operations in the same order, the
+//! same vectorised sin/cos), so a batch equals its runs one by one, bit for
+//! bit; the tests check it.
+//!
+//! A pack is used when every run of it is continuous (no sampling), on the
+//! same plant and controller model, under the same law kind with the same
+//! limits' presence and divergence threshold, stepped by an explicit tableau
+//! at a fixed h, with records (if any) on the step grid. Anything a pack
+//! cannot reproduce exactly is left to the one-by-one path: a run that
+//! diverges or becomes non-finite makes its pack give up, and the pack's runs
+//! are then run one by one (so their status, message and partial records are
+//! the single run's).
+//!
+//! The lane width is chosen at run time: 8 with AVX-512, 4 with AVX2 (both
+//! with FMA, which the sin/cos uses), none otherwise.
+
+use super::batch::{BatchOptions, BatchRun};
+use super::closed_loop::{ClosedLoop, LoopCore};
+use super::law::Law;
+use super::metrics::MetricsAccumulator;
+use super::reference::Reference;
+use super::simulate::Stepping;
+use crate::driver::{validate, FixedGrid, Output, Status};
+use crate::kernel::Scheme;
+use crate::models::{trig, Lanes, PlanarChain, Real};
+use crate::tableau::Tableau;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Runs per pack with AVX-512 and with AVX2: two or more vectors per number,
+/// so that independent instructions hide each other's latency (the O(n)
+/// recursions are long chains of dependent operations).
+const AVX512_PACK: usize = 16;
+const AVX2_PACK: usize = 8;
+
+/// How many runs this processor steps together (0: packs are not used).
+pub(crate) fn lane_width() -> usize {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("fma") {
+            let avx512 = std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx512dq")
+                && std::arch::is_x86_feature_detected!("avx512vl");
+            if avx512 {
+                return AVX512_PACK;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return AVX2_PACK;
+            }
+        }
+    }
+    0
+}
+
+/// What every pack of a batch shares: the tableau, the grid, the record picks.
+pub(crate) struct PackPlan<'a> {
+    tab: &'a Tableau,
+    grid: FixedGrid,
+    /// Step indices whose records were asked for (t_eval on the grid), in order.
+    picks: Option<Vec<u64>>,
+}
+
+impl<'a> PackPlan<'a> {
+    /// The plan for a batch, if its stepping allows packs: an explicit
+    /// tableau at a fixed h over a valid span, t_eval (if any) on the grid.
+    pub fn new(scheme: &'a Scheme, opts: &BatchOptions<'_>) -> Option<PackPlan<'a>> {
+        let (Scheme::Tableau(tab), Stepping::Fixed { h }) = (scheme, opts.stepping) else { return None };
+        let (t0, t1) = opts.span;
+        if t1 <= t0 || validate(t0, t1, *h, &[], &Output::EveryStep).is_err() {
+            return None;
+        }
+        let grid = FixedGrid::new(t0, t1, *h);
+        let picks = match opts.t_eval {
+            None => None,
+            Some(ts) => Some(grid_picks(ts, &grid, *h)?),
+        };
+        Some(PackPlan { tab, grid, picks })
+    }
+}
+
+/// The step index of each requested time, if every one is a grid point
+/// (the one-by-one path's rule for picking records instead of re-running).
+fn grid_picks(ts: &[f64], grid: &FixedGrid, h: f64) -> Option<Vec<u64>> {
+    let t0 = grid.at(0);
+    ts.iter()
+        .map(|&te| {
+            let k = ((te - t0) / h).round();
+            let ok = k >= 0.0 && k as u64 <= grid.steps && (grid.at(k as u64) - te).abs() <= 1e-9 * h;
+            ok.then_some(k as u64)
+        })
+        .collect()
+}
+
+/// Run `loops` (one pack: 4 or 8 runs, [`lane_width`]) from `u0`. None when
+/// the runs cannot share a pack or one of them left the path a pack can
+/// follow exactly (divergence, a non-finite state): run them one by one.
+pub(crate) fn run_pack(
+    plan: &PackPlan<'_>,
+    loops: &[ClosedLoop],
+    u0: &[Vec<f64>],
+    abort: &AtomicBool,
+) -> Option<Vec<BatchRun>> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let width = lane_width();
+        if loops.len() == AVX512_PACK && width == AVX512_PACK {
+            // SAFETY: lane_width() found AVX-512F/DQ/VL and FMA
+            return unsafe { run_pack_avx512(plan, loops, u0, abort) };
+        }
+        if loops.len() == AVX2_PACK && width == AVX2_PACK {
+            // SAFETY: lane_width() found AVX2 and FMA
+            return unsafe { run_pack_avx2(plan, loops, u0, abort) };
+        }
+    }
+    let _ = (plan, loops, u0, abort);
+    None
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
+unsafe fn run_pack_avx512(
+    plan: &PackPlan<'_>,
+    loops: &[ClosedLoop],
+    u0: &[Vec<f64>],
+    abort: &AtomicBool,
+) -> Option<Vec<BatchRun>> {
+    step_pack::<AVX512_PACK>(plan, Pack::new(loops.try_into().ok()?)?, u0, abort)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn run_pack_avx2(
+    plan: &PackPlan<'_>,
+    loops: &[ClosedLoop],
+    u0: &[Vec<f64>],
+    abort: &AtomicBool,
+) -> Option<Vec<BatchRun>> {
+    step_pack::<AVX2_PACK>(plan, Pack::new(loops.try_into().ok()?)?, u0, abort)
+}
+
+/// N closed loops as one: shared plant and model, the laws in lanes.
+struct Pack<'a, const N: usize> {
+    loops: &'a [ClosedLoop; N],
+    core: LoopCore<Lanes<N>>,
+    /// Every run follows the same reference (evaluated once per stage).
+    shared_reference: bool,
+    /// One run's reference at t (n each).
+    q: [Vec<f64>; 3],
+}
+
+impl<'a, const N: usize> Pack<'a, N> {
+    /// None unless the runs can share a pack (see the module docs).
+    fn new(loops: &'a [ClosedLoop; N]) -> Option<Pack<'a, N>> {
+        let first = &loops[0];
+        let fits = |l: &ClosedLoop| {
+            l.plant() == first.plant()
+                && l.model() == first.model()
+                && l.max_rate() == first.max_rate()
+                && l.fast_paper_pid() == first.fast_paper_pid()
+                && l.controller().period.is_none()
+                && !l.is_held()
+        };
+        if !loops.iter().all(fits) {
+            return None;
+        }
+        let n = first.n();
+        let law = Law::pack::<N>(&std::array::from_fn(|r| &loops[r].controller().law))?;
+        let limits: [Option<&Vec<f64>>; N] = std::array::from_fn(|r| loops[r].controller().torque_limit.as_ref());
+        let limit = limits.iter().any(Option::is_some).then(|| {
+            // a run without a limit clamps at infinity: the same numbers
+            (0..n).map(|i| Lanes(std::array::from_fn(|r| limits[r].map_or(f64::INFINITY, |l| l[i])))).collect()
+        });
+        let core = LoopCore::new(n, law, limit, first.fast_paper_pid());
+        let reference = |r: usize| &loops[r].controller().reference;
+        let shared_reference = (1..N).all(|r| reference(r) == reference(0));
+        Some(Pack { loops, core, shared_reference, q: std::array::from_fn(|_| vec![0.0; n]) })
+    }
+
+    fn n(&self) -> usize {
+        self.loops[0].n()
+    }
+
+    fn reference(&self, r: usize) -> &Reference {
+        &self.loops[r].controller().reference
+    }
+
+    /// The references at t into the law's scratch, (cos, sin) theta into the workspace.
+    #[inline(always)]
+    fn load(&mut self, t: f64, theta: &[Lanes<N>]) {
+        let n = self.n();
+        let [q, dq, ddq] = &mut self.q;
+        let s = &mut self.core.scratch;
+        if self.shared_reference {
+            self.loops[0].controller().reference.eval(t, q, dq, ddq);
+            for i in 0..n {
+                (s.qd[i], s.dqd[i], s.ddqd[i]) = (Lanes::splat(q[i]), Lanes::splat(dq[i]), Lanes::splat(ddq[i]));
+            }
+        } else {
+            for r in 0..N {
+                self.loops[r].controller().reference.eval(t, q, dq, ddq);
+                for i in 0..n {
+                    (s.qd[i].0[r], s.dqd[i].0[r], s.ddqd[i].0[r]) = (q[i], dq[i], ddq[i]);
+                }
+            }
+        }
+        for (cs, th) in self.core.ws.trig_mut().iter_mut().zip(theta) {
+            let (sin, cos) = trig::sin_cos_lanes(&th.0);
+            *cs = [Lanes(cos), Lanes(sin)];
+        }
+    }
+
+    /// The closed loop's right-hand side for every lane ([`ClosedLoop`]'s,
+    /// lane by lane); false when a lane's rates cross the divergence limit.
+    #[inline(always)]
+    fn rhs(&mut self, t: f64, u: &[Lanes<N>], du: &mut [Lanes<N>]) -> bool {
+        let n = self.n();
+        let (x, rest) = u.split_at(n);
+        let (theta, dtheta) = rest.split_at(n);
+        let max_rate = self.loops[0].max_rate();
+        if !all_within(dtheta, max_rate) {
+            return false;
+        }
+        let (dx, drest) = du.split_at_mut(n);
+        let (dtheta_out, ddtheta) = drest.split_at_mut(n);
+        dtheta_out.copy_from_slice(dtheta);
+        self.load(t, theta);
+        let (plant, model) = (self.loops[0].plant(), self.loops[0].model());
+        self.core.accelerations((plant, model), x, theta, dtheta, ddtheta);
+        for i in 0..n {
+            dx[i] = self.core.scratch.qd[i] - theta[i];
+        }
+        true
+    }
+
+    /// The applied torque at (t, u) into `self.core.tau` (what a record shows).
+    #[inline(always)]
+    fn command(&mut self, t: f64, u: &[Lanes<N>]) {
+        let n = self.n();
+        self.load(t, &u[n..2 * n]);
+        let model: &PlanarChain = self.loops[0].model();
+        self.core.command(model, &u[..n], &u[n..2 * n], &u[2 * n..]);
+    }
+}
+
+/// What a pack keeps of its runs: per lane and joint the metrics, and the picked records.
+struct PackRecords<const N: usize> {
+    n: usize,
+    metrics: Vec<MetricsAccumulator>,
+    picks: Option<Vec<u64>>,
+    next_pick: usize,
+    /// Per lane: times, states (3n per time), torques (n per time).
+    picked: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)>,
+}
+
+impl<const N: usize> PackRecords<N> {
+    fn new(pack: &Pack<'_, N>, picks: Option<Vec<u64>>) -> PackRecords<N> {
+        let n = pack.n();
+        let metrics =
+            (0..N).flat_map(|r| pack.reference(r).final_value().iter().map(|&q| MetricsAccumulator::new(q))).collect();
+        PackRecords { n, metrics, picks, next_pick: 0, picked: vec![(vec![], vec![], vec![]); N] }
+    }
+
+    /// Record step k at t: the state u and the applied torque tau.
+    #[inline(always)]
+    fn push(&mut self, k: u64, t: f64, u: &[Lanes<N>], tau: &[Lanes<N>]) {
+        let n = self.n;
+        for r in 0..N {
+            for i in 0..n {
+                self.metrics[r * n + i].push(t, u[n + i].0[r], tau[i].0[r]);
+            }
+        }
+        let Some(picks) = &self.picks else { return };
+        while picks.get(self.next_pick) == Some(&k) {
+            for (r, (ts, us, taus)) in self.picked.iter_mut().enumerate() {
+                ts.push(t);
+                us.extend(u.iter().map(|v| v.0[r]));
+                taus.extend(tau.iter().map(|v| v.0[r]));
+            }
+            self.next_pick += 1;
+        }
+    }
+}
+
+/// The fixed-step driver's loop ([`crate::driver::integrate_fixed`] with the
+/// stepper of [`crate::stepper::RkStepper`]: the same grid, stage sums and
+/// counts) over a pack, recording every step into the metrics.
+#[inline(always)]
+fn step_pack<const N: usize>(
+    plan: &PackPlan<'_>,
+    mut pack: Pack<'_, N>,
+    u0: &[Vec<f64>],
+    abort: &AtomicBool,
+) -> Option<Vec<BatchRun>> {
+    let (tab, grid) = (plan.tab, plan.grid);
+    let (n, s) = (pack.n(), tab.stages);
+    let dim = 3 * n;
+    if u0.len() != N || u0.iter().any(|u| u.len() != dim || u.iter().any(|v| !v.is_finite())) {
+        return None;
+    }
+    let zero = Lanes::splat(0.0);
+    let mut y: Vec<Lanes<N>> = (0..dim).map(|j| Lanes(std::array::from_fn(|r| u0[r][j]))).collect();
+    let (mut y_new, mut stage, mut k) = (vec![zero; dim], vec![zero; dim], vec![zero; s * dim]);
+    let mut records = PackRecords::new(&pack, plan.picks.clone());
+    // the torque at the start of a step comes with its first stage (unless that stage is skipped or never forms it)
+    let tau_from_first_stage = !tab.fsal && !pack.core.fast_paper_pid;
+    let (mut first_ready, mut nfev, mut nsteps) = (false, 0u64, 0u64);
+    let mut t = grid.at(0);
+    let mut interrupted = false;
+    while nsteps < grid.steps {
+        let t_end = grid.at(nsteps + 1);
+        let h = t_end - t;
+        if !first_ready {
+            if !pack.rhs(t, &y, &mut k[..dim]) {
+                return None;
+            }
+            nfev += 1;
+        }
+        if !tau_from_first_stage {
+            pack.command(t, &y);
+        }
+        records.push(nsteps, t, &y, &pack.core.tau);
+        for i in 1..s {
+            combine(&mut stage, &y, h, &tab.a[i * s..i * s + i], &k);
+            let (_, rest) = k.split_at_mut(i * dim);
+            if !pack.rhs(t + tab.c[i] * h, &stage, &mut rest[..dim]) {
+                return None;
+            }
+            nfev += 1;
+        }
+        combine(&mut y_new, &y, h, &tab.b, &k);
+        if tab.fsal {
+            k.copy_within((s - 1) * dim..s * dim, 0);
+            first_ready = true;
+        }
+        nsteps += 1;
+        if !all_finite(&y_new) {
+            return None;
+        }
+        std::mem::swap(&mut y, &mut y_new);
+        t = t_end;
+        if nsteps.is_multiple_of(4096) && abort.load(Ordering::Relaxed) {
+            interrupted = true;
+            break;
+        }
+    }
+    pack.command(t, &y);
+    records.push(nsteps, t, &y, &pack.core.tau);
+    let (status, message, t_stop) = if interrupted {
+        (Status::Interrupted, format!("interrupted at t = {t}"), t)
+    } else {
+        (Status::Finished, "The simulation reached the end of the time span.".to_string(), grid.at(grid.steps))
+    };
+    let runs = (0..N)
+        .map(|r| BatchRun {
+            metrics: records.metrics[r * n..(r + 1) * n].iter().map(MetricsAccumulator::finish).collect(),
+            u_end: y.iter().map(|v| v.0[r]).collect(),
+            status,
+            message: message.clone(),
+            t_stop,
+            nsteps,
+            nfev,
+            records: records.picks.as_ref().map(|_| std::mem::take(&mut records.picked[r])),
+        })
+        .collect();
+    Some(runs)
+}
+
+/// Whether every lane of every number is finite (a branch-free reduction).
+#[inline(always)]
+fn all_finite<const N: usize>(v: &[Lanes<N>]) -> bool {
+    all_within(v, f64::MAX)
+}
+
+/// Whether every lane of every number has |x| <= bound (NaN is not).
+#[inline(always)]
+fn all_within<const N: usize>(v: &[Lanes<N>], bound: f64) -> bool {
+    let mut ok = true;
+    for x in v {
+        for a in x.0 {
+            ok &= a.abs() <= bound;
+        }
+    }
+    ok
+}
+
+/// out = y + sum_j (h w_j) k_j over the w_j != 0, in order
+/// ([`crate::stepper::linear_combination`], lane by lane).
+#[inline(always)]
+fn combine<const N: usize>(out: &mut [Lanes<N>], y: &[Lanes<N>], h: f64, w: &[f64], k: &[Lanes<N>]) {
+    let dim = y.len();
+    out.copy_from_slice(y);
+    for (j, &wj) in w.iter().enumerate() {
+        if wj != 0.0 {
+            let hw = h * wj;
+            for (o, kj) in out.iter_mut().zip(&k[j * dim..(j + 1) * dim]) {
+                *o += *kj * hw;
+            }
+        }
+    }
+}

@@ -1,0 +1,260 @@
+//! The arithmetic of the O(n) dynamics and the control laws, for one run
+//! (`f64`, or a dual number) or for N runs side by side ([`Lanes`]).
+//!
+//! [`Lanes<N>`] holds one value of each of N runs and does every operation
+//! element-wise, so the dynamics written once over [`Real`] run N
+//! simulations per pass in SIMD registers. A single closed-loop run is
+//! `Lanes<1>`, so each lane of a pack computes exactly what its run computes
+//! alone (the same IEEE operations in the same order, fused multiply-adds
+//! included; Rust never fuses on its own). [`Real::mul_add`] fuses only in
+//! `Lanes`: the [`Scalar`] path (`f64`, dual numbers) keeps separate
+//! rounding, hence its results and its speed on processors without FMA.
+
+use super::Scalar;
+use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
+
+/// What the O(n) recursions and the laws ask of a number. Every
+/// [`Scalar`] is one; so is [`Lanes`].
+pub trait Real:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + Add<f64, Output = Self>
+    + Mul<f64, Output = Self>
+    + AddAssign
+    + SubAssign
+{
+    /// `x` in every lane.
+    fn splat(x: f64) -> Self;
+    /// 1 / self.
+    fn recip(self) -> Self;
+    /// self * a + b: one fused, exactly rounded operation in [`Lanes`]; for
+    /// [`Scalar`] types two rounded ones, so that the public dynamics keep
+    /// their results (and dual numbers their speed) on every processor.
+    fn mul_add(self, a: Self, b: Self) -> Self;
+    /// self clamped to [-limit, limit] (limit > 0, may be inf).
+    fn clamp_abs(self, limit: Self) -> Self;
+    /// sat(self / phi), the sign of self for phi = 0 (a sliding-mode law's switch).
+    fn saturate(self, phi: Self) -> Self;
+}
+
+impl<T: Scalar> Real for T {
+    #[inline(always)]
+    fn splat(x: f64) -> T {
+        T::from(x)
+    }
+    #[inline(always)]
+    fn recip(self) -> T {
+        num_dual::DualNum::recip(&self)
+    }
+    #[inline(always)]
+    fn mul_add(self, a: T, b: T) -> T {
+        self * a + b
+    }
+    #[inline(always)]
+    fn clamp_abs(self, limit: T) -> T {
+        let l = limit.re();
+        if self.re() > l {
+            limit
+        } else if self.re() < -l {
+            -limit
+        } else {
+            self
+        }
+    }
+    #[inline(always)]
+    fn saturate(self, phi: T) -> T {
+        T::from(saturate(self.re(), phi.re()))
+    }
+}
+
+/// sat(s / phi), the sign of s for phi = 0.
+#[inline(always)]
+pub fn saturate(s: f64, phi: f64) -> f64 {
+    if phi > 0.0 {
+        (s / phi).clamp(-1.0, 1.0)
+    } else if s == 0.0 {
+        0.0
+    } else {
+        s.signum()
+    }
+}
+
+/// One value of each of N runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(transparent)]
+pub struct Lanes<const N: usize>(pub [f64; N]);
+
+impl<const N: usize> Lanes<N> {
+    /// Lane-wise map.
+    #[inline(always)]
+    pub fn map(self, f: impl Fn(f64) -> f64) -> Lanes<N> {
+        let mut out = self.0;
+        for x in &mut out {
+            *x = f(*x);
+        }
+        Lanes(out)
+    }
+
+    /// Lane-wise combination of two packs.
+    #[inline(always)]
+    pub fn zip(self, other: Lanes<N>, f: impl Fn(f64, f64) -> f64) -> Lanes<N> {
+        let mut out = self.0;
+        for (x, y) in out.iter_mut().zip(other.0) {
+            *x = f(*x, y);
+        }
+        Lanes(out)
+    }
+}
+
+macro_rules! lane_ops {
+    ($($tr:ident $method:ident $op:tt, $tra:ident $method_assign:ident $op_assign:tt;)*) => {$(
+        impl<const N: usize> $tr for Lanes<N> {
+            type Output = Lanes<N>;
+            #[inline(always)]
+            fn $method(self, rhs: Lanes<N>) -> Lanes<N> {
+                self.zip(rhs, |a, b| a $op b)
+            }
+        }
+        impl<const N: usize> $tr<f64> for Lanes<N> {
+            type Output = Lanes<N>;
+            #[inline(always)]
+            fn $method(self, rhs: f64) -> Lanes<N> {
+                self.map(|a| a $op rhs)
+            }
+        }
+        impl<const N: usize> $tra for Lanes<N> {
+            #[inline(always)]
+            fn $method_assign(&mut self, rhs: Lanes<N>) {
+                for (x, y) in self.0.iter_mut().zip(rhs.0) {
+                    *x $op_assign y;
+                }
+            }
+        }
+    )*};
+}
+
+lane_ops! {
+    Add add +, AddAssign add_assign +=;
+    Sub sub -, SubAssign sub_assign -=;
+    Mul mul *, MulAssign mul_assign *=;
+    Div div /, DivAssign div_assign /=;
+}
+
+impl<const N: usize> Neg for Lanes<N> {
+    type Output = Lanes<N>;
+    #[inline(always)]
+    fn neg(self) -> Lanes<N> {
+        self.map(|a| -a)
+    }
+}
+
+impl<const N: usize> Real for Lanes<N> {
+    #[inline(always)]
+    fn splat(x: f64) -> Lanes<N> {
+        Lanes([x; N])
+    }
+    #[inline(always)]
+    fn recip(self) -> Lanes<N> {
+        self.map(|a| 1.0 / a)
+    }
+    #[inline(always)]
+    fn mul_add(self, a: Lanes<N>, b: Lanes<N>) -> Lanes<N> {
+        let mut out = self.0;
+        for ((x, a), b) in out.iter_mut().zip(a.0).zip(b.0) {
+            *x = x.mul_add(a, b);
+        }
+        Lanes(out)
+    }
+    #[inline(always)]
+    fn clamp_abs(self, limit: Lanes<N>) -> Lanes<N> {
+        self.zip(limit, |a, l| {
+            if a > l {
+                l
+            } else if a < -l {
+                -l
+            } else {
+                a
+            }
+        })
+    }
+    #[inline(always)]
+    fn saturate(self, phi: Lanes<N>) -> Lanes<N> {
+        self.zip(phi, saturate)
+    }
+}
+
+/// A single run's numbers as lanes of width one (the same memory).
+#[inline(always)]
+pub fn as_lanes(x: &[f64]) -> &[Lanes<1>] {
+    // SAFETY: Lanes<1> is repr(transparent) over [f64; 1], which has f64's layout
+    unsafe { std::slice::from_raw_parts(x.as_ptr().cast::<Lanes<1>>(), x.len()) }
+}
+
+/// [`as_lanes`], mutable.
+#[inline(always)]
+pub fn as_lanes_mut(x: &mut [f64]) -> &mut [Lanes<1>] {
+    // SAFETY: as in as_lanes
+    unsafe { std::slice::from_raw_parts_mut(x.as_mut_ptr().cast::<Lanes<1>>(), x.len()) }
+}
+
+/// Lanes of width one as the run's numbers (the same memory).
+#[inline(always)]
+pub fn as_f64(x: &[Lanes<1>]) -> &[f64] {
+    // SAFETY: as in as_lanes
+    unsafe { std::slice::from_raw_parts(x.as_ptr().cast::<f64>(), x.len()) }
+}
+
+/// [`as_f64`], mutable.
+#[inline(always)]
+pub fn as_f64_mut(x: &mut [Lanes<1>]) -> &mut [f64] {
+    // SAFETY: as in as_lanes
+    unsafe { std::slice::from_raw_parts_mut(x.as_mut_ptr().cast::<f64>(), x.len()) }
+}
+
+/// Pairs of lanes of width one as pairs of numbers (the same memory).
+#[inline(always)]
+pub fn as_f64_pairs_mut(x: &mut [[Lanes<1>; 2]]) -> &mut [[f64; 2]] {
+    // SAFETY: as in as_lanes; arrays of layout-identical elements are layout-identical
+    unsafe { std::slice::from_raw_parts_mut(x.as_mut_ptr().cast::<[f64; 2]>(), x.len()) }
+}
+
+/// Whether the processor has AVX2 and FMA (checked once by std, then
+/// cached): the closed loop's twins compiled for them are then used, and
+/// [`Real::mul_add`] in [`Lanes`] is one instruction. Elsewhere the portable
+/// code computes `mul_add` in software: slower, the same bits.
+#[inline(always)]
+pub fn has_fma() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("fma") && std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each lane computes what f64 computes, bit for bit.
+    #[test]
+    fn lanes_compute_what_f64_computes() {
+        let (a, b) = ([0.1, -3.0, 7.25, 1e-300], [3.0, 0.7, -2.0, 5.0]);
+        let (la, lb) = (Lanes(a), Lanes(b));
+        let expr = |x: f64, y: f64| ((x * y - y) / (x + 2.0) + (-x).recip() * 0.3).clamp_abs(1.5);
+        let lanes = ((la * lb - lb) / (la + 2.0) + (-la).recip() * 0.3).clamp_abs(Lanes::splat(1.5));
+        for i in 0..4 {
+            assert_eq!(lanes.0[i].to_bits(), expr(a[i], b[i]).to_bits(), "lane {i}");
+            assert_eq!(la.saturate(lb).0[i], saturate(a[i], b[i]));
+        }
+        assert_eq!(saturate(-2.0, 0.0), -1.0);
+        assert_eq!(saturate(0.0, 0.0), 0.0);
+        assert_eq!(saturate(0.5, 0.25), 1.0);
+    }
+}

@@ -70,7 +70,7 @@ pub fn simulate_batch(
             .par_iter()
             .map(|&(start, len)| {
                 let range = start..start + len;
-                let packed = match (&plan, len == width && !abort.load(Ordering::Relaxed)) {
+                let packed = match (&plan, width > 0 && !abort.load(Ordering::Relaxed)) {
                     (Some(plan), true) => run_pack(plan, &loops[range.clone()], &u0[range.clone()], abort),
                     _ => None,
                 };

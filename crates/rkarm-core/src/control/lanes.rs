@@ -33,11 +33,13 @@ use crate::models::{trig, Lanes, PlanarChain, Real};
 use crate::tableau::Tableau;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// Runs per pack with AVX-512 and with AVX2: two or more vectors per number,
-/// so that independent instructions hide each other's latency (the O(n)
-/// recursions are long chains of dependent operations).
-const AVX512_PACK: usize = 16;
-const AVX2_PACK: usize = 8;
+/// Runs per pack with AVX-512 and with AVX2: three vectors per number, so
+/// that independent instructions hide each other's latency (the O(n)
+/// recursions are long chains of dependent operations). With AVX-512, 24
+/// ran the 2-link batch fastest of 8, 16, 24, 32, 40 and 48 (46 ns per run
+/// and step against 51 for 16 and 50 for 32; `examples/batch_timing.rs`).
+const AVX512_PACK: usize = 24;
+const AVX2_PACK: usize = 12;
 
 /// How many runs this processor steps together (0: packs are not used).
 pub(crate) fn lane_width() -> usize {
@@ -97,10 +99,31 @@ fn grid_picks(ts: &[f64], grid: &FixedGrid, h: f64) -> Option<Vec<u64>> {
         .collect()
 }
 
-/// Run `loops` (one pack: 4 or 8 runs, [`lane_width`]) from `u0`. None when
-/// the runs cannot share a pack or one of them left the path a pack can
-/// follow exactly (divergence, a non-finite state): run them one by one.
+/// Run `loops` (one pack: at most [`lane_width`] runs; a shorter one is
+/// padded with copies of its last run, whose results are dropped) from
+/// `u0`. None when the runs cannot share a pack or one of them left the path
+/// a pack can follow exactly (divergence, a non-finite state): run them one
+/// by one.
 pub(crate) fn run_pack(
+    plan: &PackPlan<'_>,
+    loops: &[ClosedLoop],
+    u0: &[Vec<f64>],
+    abort: &AtomicBool,
+) -> Option<Vec<BatchRun>> {
+    let width = lane_width();
+    let runs = loops.len();
+    if runs == 0 || runs > width || u0.len() != runs {
+        return None;
+    }
+    let (mut loops, mut u0) = (loops.to_vec(), u0.to_vec());
+    loops.resize(width, loops[runs - 1].clone());
+    u0.resize(width, u0[runs - 1].clone());
+    let mut done = run_full_pack(plan, &loops, &u0, abort)?;
+    done.truncate(runs);
+    Some(done)
+}
+
+fn run_full_pack(
     plan: &PackPlan<'_>,
     loops: &[ClosedLoop],
     u0: &[Vec<f64>],
@@ -152,6 +175,8 @@ struct Pack<'a, const N: usize> {
     shared_reference: bool,
     /// One run's reference at t (n each).
     q: [Vec<f64>; 3],
+    /// The time the scratch holds the references at (stages share times).
+    loaded_at: f64,
 }
 
 impl<'a, const N: usize> Pack<'a, N> {
@@ -179,7 +204,8 @@ impl<'a, const N: usize> Pack<'a, N> {
         let core = LoopCore::new(n, law, limit, first.fast_paper_pid());
         let reference = |r: usize| &loops[r].controller().reference;
         let shared_reference = (1..N).all(|r| reference(r) == reference(0));
-        Some(Pack { loops, core, shared_reference, q: std::array::from_fn(|_| vec![0.0; n]) })
+        let q = std::array::from_fn(|_| vec![0.0; n]);
+        Some(Pack { loops, core, shared_reference, q, loaded_at: f64::NAN })
     }
 
     fn n(&self) -> usize {
@@ -196,7 +222,9 @@ impl<'a, const N: usize> Pack<'a, N> {
         let n = self.n();
         let [q, dq, ddq] = &mut self.q;
         let s = &mut self.core.scratch;
-        if self.shared_reference {
+        if t == self.loaded_at {
+            // the scratch holds the references at t (the law does not write them)
+        } else if self.shared_reference {
             self.loops[0].controller().reference.eval(t, q, dq, ddq);
             for i in 0..n {
                 (s.qd[i], s.dqd[i], s.ddqd[i]) = (Lanes::splat(q[i]), Lanes::splat(dq[i]), Lanes::splat(ddq[i]));
@@ -209,6 +237,7 @@ impl<'a, const N: usize> Pack<'a, N> {
                 }
             }
         }
+        self.loaded_at = t;
         for (cs, th) in self.core.ws.trig_mut().iter_mut().zip(theta) {
             let (sin, cos) = trig::sin_cos_lanes(&th.0);
             *cs = [Lanes(cos), Lanes(sin)];
@@ -248,10 +277,9 @@ impl<'a, const N: usize> Pack<'a, N> {
     }
 }
 
-/// What a pack keeps of its runs: per lane and joint the metrics, and the picked records.
+/// What a pack keeps of its runs: per joint the metrics of every lane, and the picked records.
 struct PackRecords<const N: usize> {
-    n: usize,
-    metrics: Vec<MetricsAccumulator>,
+    metrics: Vec<MetricsAccumulator<N>>,
     picks: Option<Vec<u64>>,
     next_pick: usize,
     /// Per lane: times, states (3n per time), torques (n per time).
@@ -260,20 +288,17 @@ struct PackRecords<const N: usize> {
 
 impl<const N: usize> PackRecords<N> {
     fn new(pack: &Pack<'_, N>, picks: Option<Vec<u64>>) -> PackRecords<N> {
-        let n = pack.n();
-        let metrics =
-            (0..N).flat_map(|r| pack.reference(r).final_value().iter().map(|&q| MetricsAccumulator::new(q))).collect();
-        PackRecords { n, metrics, picks, next_pick: 0, picked: vec![(vec![], vec![], vec![]); N] }
+        let targets: [&[f64]; N] = std::array::from_fn(|r| pack.reference(r).final_value());
+        let metrics = (0..pack.n()).map(|i| MetricsAccumulator::new(std::array::from_fn(|r| targets[r][i]))).collect();
+        PackRecords { metrics, picks, next_pick: 0, picked: vec![(vec![], vec![], vec![]); N] }
     }
 
     /// Record step k at t: the state u and the applied torque tau.
     #[inline(always)]
     fn push(&mut self, k: u64, t: f64, u: &[Lanes<N>], tau: &[Lanes<N>]) {
-        let n = self.n;
-        for r in 0..N {
-            for i in 0..n {
-                self.metrics[r * n + i].push(t, u[n + i].0[r], tau[i].0[r]);
-            }
+        let n = self.metrics.len();
+        for (i, m) in self.metrics.iter_mut().enumerate() {
+            m.push(t, u[n + i].0, tau[i].0);
         }
         let Some(picks) = &self.picks else { return };
         while picks.get(self.next_pick) == Some(&k) {
@@ -358,7 +383,7 @@ fn step_pack<const N: usize>(
     };
     let runs = (0..N)
         .map(|r| BatchRun {
-            metrics: records.metrics[r * n..(r + 1) * n].iter().map(MetricsAccumulator::finish).collect(),
+            metrics: records.metrics.iter().map(|m| m.finish(r)).collect(),
             u_end: y.iter().map(|v| v.0[r]).collect(),
             status,
             message: message.clone(),

@@ -42,97 +42,126 @@ pub const SETTLING_BAND: f64 = 0.02;
 /// Metrics of joint `i` of an n-joint record: `t` (m), `theta` and `tau`
 /// time-major (m x n), `target` the final reference value of the joint.
 pub fn joint_metrics(t: &[f64], theta: &[f64], tau: &[f64], n: usize, i: usize, target: f64) -> JointMetrics {
-    let mut acc = MetricsAccumulator::new(target);
+    let mut acc = MetricsAccumulator::new([target]);
     for (k, &tk) in t.iter().enumerate() {
-        acc.push(tk, theta[k * n + i], tau[k * n + i]);
+        acc.push(tk, [theta[k * n + i]], [tau[k * n + i]]);
     }
-    acc.finish()
+    acc.finish(0)
 }
 
-/// The figures of [`joint_metrics`] built record by record, so that a run
-/// needs no stored trajectory for them (a batch keeps only this).
+/// The figures of [`joint_metrics`] built record by record, for N runs
+/// recorded at the same times (a pack of a batch; N = 1 for one run), so
+/// that a run needs no stored trajectory for them. Every update is the same
+/// for each lane and branch-free, so a pack's lanes update together.
 #[derive(Debug, Clone, Copy)]
-pub struct MetricsAccumulator {
-    target: f64,
+pub struct MetricsAccumulator<const N: usize = 1> {
+    target: [f64; N],
     records: u64,
     t0: f64,
-    q0: f64,
+    q0: [f64; N],
     /// 1 / d, d = target - q0 (the step).
-    inv_step: f64,
-    /// The previous record: t, |target - q|, progress p = (q - q0) / d.
-    prev: (f64, f64, f64),
-    peak_torque: f64,
-    iae: f64,
-    overshoot: f64,
+    inv_step: [f64; N],
+    /// The previous record's time, |target - q| and progress p = (q - q0) / d.
+    prev_t: f64,
+    prev_err: [f64; N],
+    prev_p: [f64; N],
+    peak_torque: [f64; N],
+    iae: [f64; N],
+    overshoot: [f64; N],
     /// Where p first reached 0.1 and 0.9 (NaN until it does).
-    crossings: [f64; 2],
-    /// The last record outside the settling band (t, |p - 1|), and the one after it.
-    last_outside: Option<(f64, f64)>,
-    after_outside: Option<(f64, f64)>,
+    crossings: [[f64; N]; 2],
+    /// The last record outside the settling band (t, |p - 1|; t NaN: none
+    /// yet), and the record after it (t NaN: none yet).
+    outside: [[f64; N]; 2],
+    after_outside: [[f64; N]; 2],
 }
 
 const RISE_LEVELS: [f64; 2] = [0.1, 0.9];
 
-impl MetricsAccumulator {
-    pub fn new(target: f64) -> MetricsAccumulator {
+impl<const N: usize> MetricsAccumulator<N> {
+    pub fn new(target: [f64; N]) -> MetricsAccumulator<N> {
+        let nan = [f64::NAN; N];
         MetricsAccumulator {
             target,
             records: 0,
             t0: f64::NAN,
-            q0: f64::NAN,
-            inv_step: f64::NAN,
-            prev: (f64::NAN, f64::NAN, f64::NAN),
-            peak_torque: 0.0,
-            iae: 0.0,
-            overshoot: 0.0,
-            crossings: [f64::NAN; 2],
-            last_outside: None,
-            after_outside: None,
+            q0: nan,
+            inv_step: nan,
+            prev_t: f64::NAN,
+            prev_err: nan,
+            prev_p: nan,
+            peak_torque: [0.0; N],
+            iae: [0.0; N],
+            overshoot: [0.0; N],
+            crossings: [nan; 2],
+            outside: [nan; 2],
+            after_outside: [nan; 2],
         }
     }
 
-    /// Add the record (t, theta, tau) of the joint; times increase.
-    #[inline]
-    pub fn push(&mut self, t: f64, q: f64, tau: f64) {
+    /// Add the record at t (times increase): each lane's angle q and applied torque tau.
+    #[inline(always)]
+    pub fn push(&mut self, t: f64, q: [f64; N], tau: [f64; N]) {
         if self.records == 0 {
             (self.t0, self.q0) = (t, q);
-            self.inv_step = 1.0 / (self.target - q);
+            for r in 0..N {
+                self.inv_step[r] = 1.0 / (self.target[r] - q[r]);
+            }
         }
-        let err = (self.target - q).abs();
-        let p = (q - self.q0) * self.inv_step;
-        self.peak_torque = self.peak_torque.max(tau.abs());
-        self.overshoot = self.overshoot.max(p - 1.0);
+        let (mut err, mut p) = ([0.0; N], [0.0; N]);
+        for r in 0..N {
+            err[r] = (self.target[r] - q[r]).abs();
+            p[r] = (q[r] - self.q0[r]) * self.inv_step[r];
+            self.peak_torque[r] = self.peak_torque[r].max(tau[r].abs());
+            self.overshoot[r] = self.overshoot[r].max(p[r] - 1.0);
+        }
         if self.records > 0 {
-            let (tp, errp, pp) = self.prev;
-            self.iae += 0.5 * (t - tp) * (err + errp);
+            let tp = self.prev_t;
+            for r in 0..N {
+                self.iae[r] += 0.5 * (t - tp) * (err[r] + self.prev_err[r]);
+            }
             for (crossing, level) in self.crossings.iter_mut().zip(RISE_LEVELS) {
-                if crossing.is_nan() && p >= level {
-                    // linear interpolation between the records around the crossing
-                    let w = if p > pp { (level - pp) / (p - pp) } else { 1.0 };
-                    *crossing = tp + w * (t - tp);
+                // rare (once per lane and level): test all lanes, then interpolate
+                if (0..N).any(|r| crossing[r].is_nan() && p[r] >= level) {
+                    for r in 0..N {
+                        let pp = self.prev_p[r];
+                        if crossing[r].is_nan() && p[r] >= level {
+                            // linear interpolation between the records around the crossing
+                            let w = if p[r] > pp { (level - pp) / (p[r] - pp) } else { 1.0 };
+                            crossing[r] = tp + w * (t - tp);
+                        }
+                    }
                 }
             }
         }
-        let off = (p - 1.0).abs();
-        if off > SETTLING_BAND {
-            (self.last_outside, self.after_outside) = (Some((t, off)), None);
-        } else if self.last_outside.is_some() && self.after_outside.is_none() {
-            self.after_outside = Some((t, off));
+        for r in 0..N {
+            let off = (p[r] - 1.0).abs();
+            let out = off > SETTLING_BAND;
+            let first_after = !out && !self.outside[0][r].is_nan() && self.after_outside[0][r].is_nan();
+            self.outside[0][r] = if out { t } else { self.outside[0][r] };
+            self.outside[1][r] = if out { off } else { self.outside[1][r] };
+            self.after_outside[0][r] = if out {
+                f64::NAN
+            } else if first_after {
+                t
+            } else {
+                self.after_outside[0][r]
+            };
+            self.after_outside[1][r] = if first_after { off } else { self.after_outside[1][r] };
         }
-        self.prev = (t, err, p);
+        (self.prev_t, self.prev_err, self.prev_p) = (t, err, p);
         self.records += 1;
     }
 
-    /// The figures of the records so far.
-    pub fn finish(&self) -> JointMetrics {
+    /// The figures of lane `r` from the records so far.
+    pub fn finish(&self, r: usize) -> JointMetrics {
         if self.records == 0 {
             return JointMetrics::NAN;
         }
-        let (_, steady_state_error, _) = self.prev;
-        let (peak_torque, iae) = (self.peak_torque, self.iae);
-        if self.inv_step.is_infinite() {
+        let (steady_state_error, peak_torque, iae) = (self.prev_err[r], self.peak_torque[r], self.iae[r]);
+        let nan = f64::NAN;
+        if self.inv_step[r].is_infinite() {
             // d = 0: the joint starts on its target
-            let nan = f64::NAN;
             let overshoot_percent = 0.0;
             return JointMetrics {
                 rise_time: nan,
@@ -143,20 +172,22 @@ impl MetricsAccumulator {
                 iae,
             };
         }
-        let settling_time = match (self.last_outside, self.after_outside) {
-            (None, _) => 0.0,
+        let [ta, a] = [self.outside[0][r], self.outside[1][r]];
+        let [tb, b] = [self.after_outside[0][r], self.after_outside[1][r]];
+        let settling_time = if ta.is_nan() {
+            0.0
+        } else if tb.is_nan() {
             // the last record is outside the band
-            (Some(_), None) => f64::NAN,
-            (Some((ta, a)), Some((tb, b))) => {
-                // interpolate where the response enters the band for the last time
-                let w = if a > b { (a - SETTLING_BAND) / (a - b) } else { 1.0 };
-                ta + w * (tb - ta) - self.t0
-            }
+            nan
+        } else {
+            // interpolate where the response enters the band for the last time
+            let w = if a > b { (a - SETTLING_BAND) / (a - b) } else { 1.0 };
+            ta + w * (tb - ta) - self.t0
         };
         JointMetrics {
-            rise_time: self.crossings[1] - self.crossings[0],
+            rise_time: self.crossings[1][r] - self.crossings[0][r],
             settling_time,
-            overshoot_percent: 100.0 * self.overshoot,
+            overshoot_percent: 100.0 * self.overshoot[r],
             steady_state_error,
             peak_torque,
             iae,

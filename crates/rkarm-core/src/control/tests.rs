@@ -190,7 +190,8 @@ fn a_batch_equals_its_runs_one_by_one() {
 fn packs_equal_their_runs_one_by_one_for_every_law() {
     use std::sync::atomic::{AtomicBool, AtomicUsize};
     let width = lanes::lane_width();
-    let runs = if width == 0 { 4 } else { width };
+    // one short of a full pack: the pack is padded, the padding dropped
+    let runs = if width == 0 { 4 } else { width - 1 };
     let gain = |r: usize, base: f64| vec![base * (1.0 + 0.15 * r as f64), base, base * 0.5];
     let law = |kind: usize, r: usize| match kind {
         0 => Law::PaperPid { kp: gain(r, 30.0), kd: gain(r, 10.0), ki: gain(r, 5.0) },

@@ -100,6 +100,8 @@ impl<const N: usize> MetricsAccumulator<N> {
     }
 
     /// Add the record at t (times increase): each lane's angle q and applied torque tau.
+    // the lanes of several arrays are updated together: index loops read best (and vectorise)
+    #[allow(clippy::needless_range_loop)]
     #[inline(always)]
     pub fn push(&mut self, t: f64, q: [f64; N], tau: [f64; N]) {
         if self.records == 0 {

@@ -2,6 +2,13 @@
 scenario in the Rust core on all cores (rayon, the GIL released) and returns
 per-run metrics and final states, and trajectories only when asked for.
 
+Runs that differ only in numbers (gains, limits, targets, initial states) and
+step at a fixed h with a tableau method are stepped together, 24 per pack on
+a processor with AVX-512 (12 with AVX2), one run per SIMD lane. Each lane
+computes exactly what the run computes alone, so the results equal
+``rkarm.simulate`` run by run, bit for bit. Other runs, and packs with a run
+that diverges, go one by one. See ``docs/architecture.md``.
+
 >>> import numpy as np, rkarm
 >>> base = rkarm.load_scenario("baccouch2024-6.1").with_overrides({"simulation.t_span": [0.0, 5.0]})
 >>> res = rkarm.simulate_batch(base, {"controller.kp": [[k] * 3 for k in (20.0, 30.0, 40.0)]})

@@ -37,7 +37,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// that independent instructions hide each other's latency (the O(n)
 /// recursions are long chains of dependent operations). With AVX-512, 24
 /// ran the 2-link batch fastest of 8, 16, 24, 32, 40 and 48 (46 ns per run
-/// and step against 51 for 16 and 50 for 32; `examples/batch_timing.rs`).
+/// and step against 51 for 16 and 50 for 32; `examples/batch_timing.rs`);
+/// with AVX2 alone, 12 ran at 73 ns against 78 for 8 and 71-76 for 16.
 const AVX512_PACK: usize = 24;
 const AVX2_PACK: usize = 12;
 

@@ -12,7 +12,6 @@ use crate::driver::{Solution, Status};
 use crate::error::{CoreError, Result};
 use crate::kernel::{Counters, Kernel, Scheme};
 use crate::special::limiting::SecondDerivative;
-use crate::stepper::RkStepper;
 use crate::system::OdeSystem;
 use crate::tableau::Tableau;
 
@@ -181,14 +180,16 @@ pub struct AdaptiveSolution {
     pub step_doubling: bool,
 }
 
-/// How the error of a trial step is formed from the stages.
-enum ErrorWeights {
+/// How the error of a trial step is formed from the stages (the embedded
+/// weights b_hat are the tableau's own: the differences b - b_hat are formed
+/// as the stages are summed, with no copy per run).
+enum ErrorWeights<'a> {
     /// err = h * sum (b - b_hat)_i k_i
-    Single(Vec<f64>),
+    Single(&'a [f64]),
     /// Hairer's DOP853: err5, err3 combined as err5^2 / sqrt(err5^2 + 0.01 err3^2)
     Combined {
-        e5: Vec<f64>,
-        e3: Vec<f64>,
+        b5: &'a [f64],
+        b3: &'a [f64],
     },
     Doubling {
         extrapolate: bool,
@@ -196,17 +197,13 @@ enum ErrorWeights {
 }
 
 /// The exponent q + 1 of the controller for an estimate of local order q + 1.
-fn error_order(scheme: &Scheme, weights: &ErrorWeights) -> usize {
+fn error_order(scheme: &Scheme, weights: &ErrorWeights<'_>) -> usize {
     let p = scheme.order();
     match (weights, scheme.tableau()) {
         (ErrorWeights::Single(_), Some(tab)) => p.min(tab.embedded[0].0) + 1,
         (ErrorWeights::Combined { .. }, _) => p,
         _ => p + 1,
     }
-}
-
-fn diff(b: &[f64], bh: &[f64]) -> Vec<f64> {
-    b.iter().zip(bh).map(|(x, y)| x - y).collect()
 }
 
 /// Weighted RMS norm: sqrt(mean((e_i / (atol_i + rtol max(|y_i|, |y1_i|)))^2)).
@@ -378,7 +375,7 @@ struct Loop<'a> {
     t1: f64,
     dir: f64,
     atol: Vec<f64>,
-    weights: ErrorWeights,
+    weights: ErrorWeights<'a>,
     alpha: f64,
     hmax: f64,
     out: AdaptiveSolution,
@@ -396,8 +393,8 @@ impl<'a> Loop<'a> {
             (Estimator::Auto, None) => ErrorWeights::Doubling { extrapolate: false },
             (Estimator::Auto, Some(tab)) => match tab.embedded.as_slice() {
                 [] => ErrorWeights::Doubling { extrapolate: false },
-                [(_, bh)] => ErrorWeights::Single(diff(&tab.b, bh)),
-                [(_, b5), (_, b3), ..] => ErrorWeights::Combined { e5: diff(&tab.b, b5), e3: diff(&tab.b, b3) },
+                [(_, bh)] => ErrorWeights::Single(bh),
+                [(_, b5), (_, b3), ..] => ErrorWeights::Combined { b5, b3 },
             },
         };
         let q1 = error_order(scheme, &weights) as f64;
@@ -690,16 +687,17 @@ impl<'a> Loop<'a> {
         (y_new, y_mid, big): (&mut [f64], &mut [f64], &mut [f64]),
         (err, err3): (&mut [f64], &mut [f64]),
     ) -> Result<()> {
-        main.trial(sys, t, h, y, y_new)?;
         let no_tableau = || CoreError::invalid("method", "an embedded error estimate needs a Butcher tableau");
-        match &self.weights {
-            ErrorWeights::Single(e) => weighted(main.rk().ok_or_else(no_tableau)?, h, e, err),
-            ErrorWeights::Combined { e5, e3 } => {
-                let rk = main.rk().ok_or_else(no_tableau)?;
-                weighted(rk, h, e5, err);
-                weighted(rk, h, e3, err3);
+        match self.weights {
+            ErrorWeights::Single(bh) => {
+                main.rk_mut().ok_or_else(no_tableau)?.stages_with_errors(sys, (t, h), y, y_new, [bh], [err])?;
+            }
+            ErrorWeights::Combined { b5, b3 } => {
+                let rk = main.rk_mut().ok_or_else(no_tableau)?;
+                rk.stages_with_errors(sys, (t, h), y, y_new, [b5, b3], [err, err3])?;
             }
             ErrorWeights::Doubling { extrapolate } => {
+                main.trial(sys, t, h, y, y_new)?;
                 let half = half.as_mut().ok_or_else(|| CoreError::invalid("method", "no stepper for half steps"))?;
                 // two half steps from the same first stage
                 big.copy_from_slice(y_new);
@@ -710,7 +708,7 @@ impl<'a> Loop<'a> {
                 let denom = 2f64.powi(self.scheme.order() as i32) - 1.0;
                 for i in 0..self.n {
                     err[i] = (y_new[i] - big[i]) / denom;
-                    if *extrapolate {
+                    if extrapolate {
                         y_new[i] += err[i];
                     }
                 }
@@ -877,11 +875,6 @@ impl<'a> Loop<'a> {
         }
         Ok(stop)
     }
-}
-
-/// err = h * sum_i w_i k_i
-fn weighted(stepper: &RkStepper<'_>, h: f64, w: &[f64], err: &mut [f64]) {
-    crate::stepper::linear_combination(err, None, h, w, stepper.stages_slice());
 }
 
 #[cfg(test)]

@@ -77,6 +77,34 @@ impl<'t> RkStepper<'t> {
         y: &[f64],
         y_new: &mut [f64],
     ) -> Result<()> {
+        self.eval_stages(sys, t, h, y)?;
+        self.combine(y, h, &self.tab.b, y_new);
+        Ok(())
+    }
+
+    /// `stages`, and with y_new the error estimates err_e = h sum_j (b_j -
+    /// bh_e,j) k_j of the embedded weights `embedded[e]` into `errors[e]`.
+    /// The sums are formed in one pass over the stages, side by side: each
+    /// is a chain of dependent additions, so one after another they would
+    /// wait on each other's latency. Each sum adds the same terms in the same
+    /// order as `combine` would, so the values are the same.
+    pub fn stages_with_errors<S: OdeSystem + ?Sized, const E: usize>(
+        &mut self,
+        sys: &mut S,
+        (t, h): (f64, f64),
+        y: &[f64],
+        y_new: &mut [f64],
+        embedded: [&[f64]; E],
+        errors: [&mut [f64]; E],
+    ) -> Result<()> {
+        self.eval_stages(sys, t, h, y)?;
+        combination_with_errors(&self.k, y, h, &self.tab.b, y_new, embedded, errors);
+        Ok(())
+    }
+
+    /// Evaluate every stage of a step of size h from (t, y); the first only
+    /// unless it was supplied.
+    fn eval_stages<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, t: f64, h: f64, y: &[f64]) -> Result<()> {
         let (s, n) = (self.tab.stages, self.n);
         if !self.first_stage_ready {
             sys.rhs(t, y, &mut self.k[..n])?;
@@ -87,7 +115,6 @@ impl<'t> RkStepper<'t> {
         for i in 1..s {
             self.eval_stage(sys, i, (t + tab.c[i] * h, h), y, &tab.a[i * s..i * s + i])?;
         }
-        self.combine(y, h, &tab.b, y_new);
         Ok(())
     }
 
@@ -191,4 +218,79 @@ fn fixed_combination<const N: usize>(out: &mut [f64], base: Option<&[f64]>, h: f
         }
     }
     out[..N].copy_from_slice(&acc);
+}
+
+/// y_new = y + sum_j (h b_j) k_j and errors[e] = sum_j (h (b_j - embedded[e]_j)) k_j
+/// over the stages j with a nonzero weight, in one pass over k (stage-major,
+/// y.len() values per stage); fixed-size arrays for the common small
+/// dimensions, as in `linear_combination`, whose additions these are.
+fn combination_with_errors<const E: usize>(
+    k: &[f64],
+    y: &[f64],
+    h: f64,
+    b: &[f64],
+    y_new: &mut [f64],
+    embedded: [&[f64]; E],
+    errors: [&mut [f64]; E],
+) {
+    debug_assert!(embedded.iter().all(|bh| bh.len() == b.len()));
+    match y.len() {
+        1 => fixed_with_errors::<1, E>(k, y, h, b, y_new, embedded, errors),
+        2 => fixed_with_errors::<2, E>(k, y, h, b, y_new, embedded, errors),
+        3 => fixed_with_errors::<3, E>(k, y, h, b, y_new, embedded, errors),
+        4 => fixed_with_errors::<4, E>(k, y, h, b, y_new, embedded, errors),
+        6 => fixed_with_errors::<6, E>(k, y, h, b, y_new, embedded, errors),
+        8 => fixed_with_errors::<8, E>(k, y, h, b, y_new, embedded, errors),
+        n => {
+            y_new.copy_from_slice(y);
+            let mut errors = errors;
+            for err in errors.iter_mut() {
+                err.fill(0.0);
+            }
+            for (j, &bj) in b.iter().enumerate() {
+                let kj = &k[j * n..(j + 1) * n];
+                add_scaled(y_new, h, bj, kj);
+                for (err, bh) in errors.iter_mut().zip(embedded) {
+                    add_scaled(err, h, bj - bh[j], kj);
+                }
+            }
+        }
+    }
+}
+
+/// out += (h w) x, unless w is zero.
+#[inline(always)]
+fn add_scaled(out: &mut [f64], h: f64, w: f64, x: &[f64]) {
+    if w != 0.0 {
+        let hw = h * w;
+        for (o, xi) in out.iter_mut().zip(x) {
+            *o += hw * xi;
+        }
+    }
+}
+
+#[inline(always)]
+fn fixed_with_errors<const N: usize, const E: usize>(
+    k: &[f64],
+    y: &[f64],
+    h: f64,
+    b: &[f64],
+    y_new: &mut [f64],
+    embedded: [&[f64]; E],
+    errors: [&mut [f64]; E],
+) {
+    let mut acc = [0.0; N];
+    acc.copy_from_slice(&y[..N]);
+    let mut acc_err = [[0.0; N]; E];
+    for (j, &bj) in b.iter().enumerate() {
+        let kj: &[f64; N] = k[j * N..(j + 1) * N].try_into().expect("N values per stage");
+        add_scaled(&mut acc, h, bj, kj);
+        for (e, bh) in acc_err.iter_mut().zip(embedded) {
+            add_scaled(e, h, bj - bh[j], kj);
+        }
+    }
+    y_new[..N].copy_from_slice(&acc);
+    for (err, e) in errors.into_iter().zip(&acc_err) {
+        err[..N].copy_from_slice(e);
+    }
 }

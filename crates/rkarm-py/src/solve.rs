@@ -3,7 +3,7 @@
 
 use crate::errors::{guarded, rkarm_error, to_py};
 use crate::methods::CoreMethod;
-use crate::systems::{Builtin, CoreSystem, Derivatives, PyCallable};
+use crate::systems::{with_concrete_system, Builtin, CoreSystem, Derivatives, PyCallable};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::intern;
@@ -466,9 +466,9 @@ pub fn solve_adaptive<'py>(
                 // the whole run in Rust, the GIL released
                 let mut interrupt: Option<PyErr> = None;
                 let r = py.detach(|| {
-                    integrate_adaptive(&tab, &mut sys, (t0, t1), &y0, &opts, &mut native, &mut || {
+                    with_concrete_system!(&mut sys, s => integrate_adaptive(&tab, s, (t0, t1), &y0, &opts, &mut native, &mut || {
                         poll_signals(&mut interrupt)
-                    })
+                    }))
                 });
                 (r, interrupt)
             }

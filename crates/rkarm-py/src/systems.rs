@@ -49,6 +49,24 @@ impl OdeSystem for Builtin {
     }
 }
 
+/// `$run` with `$s` bound to the system inside the built-in `$sys` (a
+/// `&mut Builtin`): the concrete system for the cheap ones, whose right-hand
+/// side then inlines into the stepper's stages (a few ns per evaluation
+/// that a dispatch on the enum per evaluation costs, a noticeable part of a
+/// short run), the enum itself for the costly ones (where it does not show,
+/// and another copy of the driver would only add code).
+macro_rules! with_concrete_system {
+    ($sys:expr, $s:ident => $run:expr) => {
+        match $sys {
+            $crate::systems::Builtin::Kepler($s) => $run,
+            $crate::systems::Builtin::ThreeBody($s) => $run,
+            $crate::systems::Builtin::Linear($s) => $run,
+            $s => $run,
+        }
+    };
+}
+pub(crate) use with_concrete_system;
+
 /// A built-in system: no Python call per step.
 #[pyclass(frozen, module = "rkarm._core")]
 pub struct CoreSystem {

@@ -234,28 +234,33 @@ fn error_norms(e: &[f64], e3: &[f64], y: &[f64], y1: &[f64], rtol: f64, atol: &[
 /// Hairer's starting step (dopri5.f, HINIT): an explicit Euler step probes the
 /// second derivative; h^order * max(|f0|, |f'|) = 0.01 in the scaled norm.
 /// Costs one evaluation of f. (Hairer's norms are sums, not means, of squares.)
+/// `scratch` is three work arrays of y's length (for the scales, the Euler
+/// step and f there), whose values it overwrites.
 #[allow(clippy::too_many_arguments)]
 fn initial_step<S: OdeSystem + ?Sized>(
     sys: &mut S,
     t: f64,
-    y: &[f64],
-    f0: &[f64],
+    (y, f0): (&[f64], &[f64]),
+    scratch: [&mut [f64]; 3],
     dir: f64,
     order: usize,
-    rtol: f64,
-    atol: &[f64],
+    (rtol, atol): (f64, &[f64]),
     hmax: f64,
     nfev: &mut u64,
 ) -> Result<f64> {
     let n = y.len();
-    let sk: Vec<f64> = (0..n).map(|i| atol[i] + rtol * y[i].abs()).collect();
+    let [sk, y1, f1] = scratch;
+    for i in 0..n {
+        sk[i] = atol[i] + rtol * y[i].abs();
+    }
     let dnf: f64 = (0..n).map(|i| (f0[i] / sk[i]).powi(2)).sum();
     let dny: f64 = (0..n).map(|i| (y[i] / sk[i]).powi(2)).sum();
     let mut h = if dnf <= 1e-10 || dny <= 1e-10 { 1e-6 } else { (dny / dnf).sqrt() * 0.01 };
     h = h.min(hmax) * dir;
-    let y1: Vec<f64> = (0..n).map(|i| y[i] + h * f0[i]).collect();
-    let mut f1 = vec![0.0; n];
-    sys.rhs(t + h, &y1, &mut f1)?;
+    for i in 0..n {
+        y1[i] = y[i] + h * f0[i];
+    }
+    sys.rhs(t + h, y1, f1)?;
     *nfev += 1;
     let der2 = (0..n).map(|i| ((f1[i] - f0[i]) / sk[i]).powi(2)).sum::<f64>().sqrt() / h.abs();
     let der12 = der2.max(dnf.sqrt());
@@ -305,6 +310,16 @@ fn validate(n: usize, t0: f64, t1: f64, y0: &[f64], o: &AdaptiveOptions) -> Resu
         crate::driver::validate_t_eval(ts, (t0, t1), 1e-12)?;
     }
     Ok(())
+}
+
+/// COUNT slices of length n, one after another, from the start of `work`
+/// (which holds at least COUNT * n values).
+fn split_work<const COUNT: usize>(mut work: &mut [f64], n: usize) -> [&mut [f64]; COUNT] {
+    std::array::from_fn(|_| {
+        let (head, tail) = std::mem::take(&mut work).split_at_mut(n);
+        work = tail;
+        head
+    })
 }
 
 /// Find the root of g on [a, b] (g(a), g(b) of opposite sign or zero) by the
@@ -460,14 +475,11 @@ impl<'a> Loop<'a> {
         // work arrays are a noticeable part of a short run otherwise
         let doubling = matches!(self.weights, ErrorWeights::Doubling { .. });
         let mut half = doubling.then(|| Kernel::new(self.scheme, n, opts.second_derivative));
-        let mut big = vec![0.0; n];
-        let mut y = y0.to_vec();
-        let mut y_new = vec![0.0; n];
-        let mut y_mid = vec![0.0; n];
-        let mut err = vec![0.0; n];
-        let mut err3 = vec![0.0; n];
-        let mut f0 = vec![0.0; n];
-        let mut f_new = vec![0.0; n];
+        // the loop's work arrays, in one allocation: one each was a
+        // noticeable part of a short run
+        let mut work = vec![0.0; 8 * n];
+        let [mut y, mut y_new, y_mid, big, err, err3, mut f0, mut f_new] = split_work(&mut work, n);
+        y.copy_from_slice(y0);
         let mut g_old = vec![0.0; events.count()];
         let mut g_new = vec![0.0; events.count()];
         let mut nfev = 0u64;
@@ -483,7 +495,7 @@ impl<'a> Loop<'a> {
         } else {
             self.emit_t_eval_at_start(y0);
         }
-        let first = sys.rhs(self.t0, &y, &mut f0);
+        let first = sys.rhs(self.t0, y, f0);
         nfev += 1;
         if let Err(e) = first {
             self.out.sol.error = Some(e.clone());
@@ -496,7 +508,7 @@ impl<'a> Loop<'a> {
             ));
         }
         if events.count() > 0 {
-            events.eval(self.t0, &y, &mut g_old)?;
+            events.eval(self.t0, y, &mut g_old)?;
         }
         let order_for_h0 = match self.weights {
             ErrorWeights::Single(_) | ErrorWeights::Doubling { .. } => error_order(self.scheme, &self.weights),
@@ -505,15 +517,16 @@ impl<'a> Loop<'a> {
         let mut h = match opts.first_step {
             Some(h) => h.min(self.hmax),
             None => {
+                // y_new, err and err3 are not in use yet: the probe's scratch
+                let scratch = [&mut *y_new, &mut *err, &mut *err3];
                 match initial_step(
                     sys,
                     self.t0,
-                    &y,
-                    &f0,
+                    (y, f0),
+                    scratch,
                     self.dir,
                     order_for_h0,
-                    opts.rtol,
-                    &self.atol,
+                    (opts.rtol, &self.atol),
                     self.hmax,
                     &mut nfev,
                 ) {
@@ -533,7 +546,7 @@ impl<'a> Loop<'a> {
         let mut last = false;
         let ctl = opts.controller;
         let mut nonfinite_note = String::new();
-        main.set_first_stage(&f0);
+        main.set_first_stage(f0);
 
         loop {
             if self.out.sol.nsteps >= opts.max_steps {
@@ -561,20 +574,13 @@ impl<'a> Loop<'a> {
             self.out.sol.nsteps += 1;
 
             // the trial step and its error estimate
-            let trial = self.trial_step(
-                sys,
-                (&mut main, &mut half),
-                (t, h),
-                (&y, &f0),
-                (&mut y_new, &mut y_mid, &mut big),
-                (&mut err, &mut err3),
-            );
+            let trial = self.trial_step(sys, (&mut main, &mut half), (t, h), (y, f0), (y_new, y_mid, big), (err, err3));
             if let Err(e) = trial {
                 self.out.sol.error = Some(e.clone());
                 self.fail(t, e.to_string());
                 break;
             }
-            let err_norm = self.estimate(&y, &y_new, &err, &err3, h);
+            let err_norm = self.estimate(y, y_new, err, err3, h);
             let finite = err_norm.is_finite() && y_new.iter().all(|x| x.is_finite());
             if finite && err_norm <= 1.0 {
                 // accepted: the next step from this error and the previous one
@@ -584,13 +590,13 @@ impl<'a> Loop<'a> {
                 err_prev = err_norm.max(1e-4);
                 self.out.naccept += 1;
                 let t_new = if last { self.t1 } else { t + h };
-                if let Err(e) = self.finish_step(sys, &mut main, t, h, &y, &f0, &y_new, &mut f_new) {
+                if let Err(e) = self.finish_step(sys, &mut main, t, h, y, f0, y_new, f_new) {
                     self.out.sol.error = Some(e.clone());
                     self.fail(t, e.to_string());
                     break;
                 }
                 if self.needs_segment(events.count()) {
-                    self.build_segment(&main, t, h, &y, &f0, &y_new, &f_new);
+                    self.build_segment(&main, t, h, y, f0, y_new, f_new);
                 }
                 if let Some(dense) = self.out.dense.as_mut() {
                     let c = &self.current;
@@ -602,7 +608,7 @@ impl<'a> Loop<'a> {
                 // events in (t, t_new]
                 let mut stop_at: Option<f64> = None;
                 if events.count() > 0 {
-                    match self.handle_events(events, t, t_new, &y_new, &mut g_old, &mut g_new) {
+                    match self.handle_events(events, t, t_new, y_new, &mut g_old, &mut g_new) {
                         Ok(s) => stop_at = s,
                         Err(e) => {
                             self.out.sol.error = Some(e.clone());
@@ -619,14 +625,14 @@ impl<'a> Loop<'a> {
                         self.current.eval_segment(0, t_end, &mut ye);
                         self.out.sol.y.extend_from_slice(&ye);
                     } else {
-                        self.out.sol.y.extend_from_slice(&y_new);
+                        self.out.sol.y.extend_from_slice(y_new);
                     }
                 } else {
-                    self.emit_t_eval(t_end, &y_new, stop_at.is_none() && last);
+                    self.emit_t_eval(t_end, y_new, stop_at.is_none() && last);
                 }
                 std::mem::swap(&mut y, &mut y_new);
                 std::mem::swap(&mut f0, &mut f_new);
-                main.set_first_stage(&f0);
+                main.set_first_stage(f0);
                 t = t_new;
                 if let Some(te) = stop_at {
                     self.out.sol.status = Status::Event;
@@ -666,7 +672,7 @@ impl<'a> Loop<'a> {
                 rejected = true;
                 last = false;
                 self.out.nreject += 1;
-                main.set_first_stage(&f0);
+                main.set_first_stage(f0);
             }
         }
         self.out.sol.nfev = nfev + main.nfev() + half.as_ref().map_or(0, |k| k.nfev());

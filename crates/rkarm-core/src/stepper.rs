@@ -9,10 +9,11 @@ pub struct RkStepper<'t> {
     tab: &'t Tableau,
     n: usize,
     /// Stage derivatives k_i, stage-major: k[i*n .. (i+1)*n]; after the
-    /// method's stages come the extra stages of its dense output.
+    /// method's stages come the extra stages of its dense output, and after
+    /// those, at `k[stage_at..]`, the stage state y + h sum_j a_ij k_j (one
+    /// allocation for both: a short run makes a stepper per call).
     k: Vec<f64>,
-    /// The stage state y + h sum_j a_ij k_j.
-    stage: Vec<f64>,
+    stage_at: usize,
     /// k[0] already holds f(t, y) for the next step (FSAL, or supplied).
     first_stage_ready: bool,
     /// Number of right-hand-side evaluations so far.
@@ -22,7 +23,8 @@ pub struct RkStepper<'t> {
 impl<'t> RkStepper<'t> {
     pub fn new(tab: &'t Tableau, n: usize) -> Self {
         let total = tab.stages + tab.dense.as_ref().map_or(0, |d| d.c_extra.len());
-        RkStepper { tab, n, k: vec![0.0; total * n], stage: vec![0.0; n], first_stage_ready: false, nfev: 0 }
+        let stage_at = total * n;
+        RkStepper { tab, n, k: vec![0.0; stage_at + n], stage_at, first_stage_ready: false, nfev: 0 }
     }
 
     pub fn tableau(&self) -> &Tableau {
@@ -60,9 +62,9 @@ impl<'t> RkStepper<'t> {
         a: &[f64],
     ) -> Result<()> {
         let n = self.n;
-        linear_combination(&mut self.stage, Some(y), h, &a[..i.min(a.len())], &self.k);
-        let (_, rest) = self.k.split_at_mut(i * n);
-        sys.rhs(t_stage, &self.stage, &mut rest[..n])?;
+        let (k, stage) = self.k.split_at_mut(self.stage_at);
+        linear_combination(stage, Some(y), h, &a[..i.min(a.len())], k);
+        sys.rhs(t_stage, stage, &mut k[i * n..(i + 1) * n])?;
         self.nfev += 1;
         Ok(())
     }
@@ -165,7 +167,7 @@ impl<'t> RkStepper<'t> {
 
     /// The stage derivatives of the last step (stage-major).
     pub fn stages_slice(&self) -> &[f64] {
-        &self.k
+        &self.k[..self.stage_at]
     }
 }
 

@@ -133,30 +133,33 @@ def _as_span(t_span: Sequence[float]) -> tuple[float, float]:
         raise InvalidArgumentError(f"t_span: must be a pair of numbers (t0, t1), got {t_span!r}") from e
 
 
-def _result(raw: dict[str, Any], m: Method, h: float | None, has_events: bool = False) -> OdeResult:
+def _result(raw: dict[str, Any], m: Method, h: float | None) -> OdeResult:
     # The core's dict holds every field of OdeResult but these, already of
-    # the right types (crates/rkarm-py/src/solve.rs, result_dict), so it
-    # becomes the result's __dict__ as it is: the dataclass __init__ would
-    # cost about as much as a short built-in run itself.
+    # the right types (crates/rkarm-py/src/solve.rs, result_dict; t_events
+    # and y_events None unless events were given), so it becomes the
+    # result's __dict__ as it is: the dataclass __init__ would cost about as
+    # much as a short built-in run itself.
     raw["method"] = m.name
     raw["h"] = h
-    if not has_events:
-        raw["t_events"] = raw["y_events"] = None
-    res = object.__new__(OdeResult)
+    res = _new_object(OdeResult)
     res.__dict__ = raw
+    if raw["extra"]["mean_fallbacks"]:
+        _warn_fallbacks(res)
     return res
 
 
-def _warn_fallbacks(res: OdeResult) -> OdeResult:
-    k = res.extra["mean_fallbacks"]
-    if k:
-        warnings.warn(
-            f"{res.method}: the {k} pairs of slopes where its mean is undefined or ill-conditioned (opposite signs, "
-            "or a sum near zero) used the arithmetic mean instead; the count is in result.extra['mean_fallbacks']",
-            RuntimeWarning,
-            stacklevel=3,
-        )
-    return res
+#: object.__new__, looked up once (a short run is a few microseconds).
+_new_object = object.__new__
+
+
+def _warn_fallbacks(res: OdeResult) -> None:
+    warnings.warn(
+        f"{res.method}: the {res.extra['mean_fallbacks']} pairs of slopes where its mean is undefined or "
+        "ill-conditioned (opposite signs, or a sum near zero) used the arithmetic mean instead; the count is in "
+        "result.extra['mean_fallbacks']",
+        RuntimeWarning,
+        stacklevel=4,
+    )
 
 
 def _controller(spec: str | dict[str, float] | tuple[float, ...], m: Method) -> tuple[float, float, float, float]:
@@ -201,6 +204,21 @@ def _events(events: Any) -> tuple[list[Callable[..., float]], list[int], list[fl
             raise InvalidArgumentError(f"events[{i}].direction: must be finite")
         direction.append(float(np.sign(d)))
     return funcs, terminal, direction
+
+
+def _event_args(events: Any, n: int) -> tuple[list[Any] | None, list[int] | None, list[float] | None, Any]:
+    """(funcs, terminal, direction, linear events) for the core: when every
+    event is a built-in one (rkarm.events.LinearEvent), they go as linear
+    events, evaluated in Rust; otherwise each is called as a Python function."""
+    event_list = events if isinstance(events, list | tuple) else [events]
+    if event_list and all(isinstance(e, LinearEvent) for e in event_list):
+        _, terminal, direction = _events(event_list)
+        native = [
+            (e.vector(n).tolist(), e.offset, t, d) for e, t, d in zip(event_list, terminal, direction, strict=True)
+        ]
+        return None, None, None, native
+    funcs, terminal, direction = _events(events)
+    return funcs, terminal, direction, None
 
 
 def _tolerances(rtol: float, atol: float | ArrayLike, n: int) -> tuple[float, float | NDArray[np.float64]]:
@@ -373,24 +391,12 @@ def solve_ivp(
                 "with a fixed step h, use t_eval to choose output times"
             )
         raw = _core.solve_fixed(m._core, target, t0, t1, y, float(h), te, args, second_derivative, jac, jvp, dfdt)
-        return _warn_fallbacks(_result(raw, m, float(h)))
+        return _result(raw, m, float(h))
 
     rr, aa = _tolerances(rtol, atol, y.size)
-    native = None
-    funcs: list[Callable[..., float]] = []
-    terminal: list[int] = []
-    direction: list[float] = []
+    funcs = terminal = direction = native = None  # no events: the result's t_events, y_events are None
     if events is not None:
-        event_list = events if isinstance(events, list | tuple) else [events]
-        if event_list and all(isinstance(e, LinearEvent) for e in event_list):
-            # built-in events: evaluated in Rust, no Python call per step
-            _, terminal, direction = _events(event_list)
-            native = [
-                (e.vector(y.size).tolist(), e.offset, t, d)
-                for e, t, d in zip(event_list, terminal, direction, strict=True)
-            ]
-        else:
-            funcs, terminal, direction = _events(events)
+        funcs, terminal, direction, native = _event_args(events, y.size)
     if not (isinstance(max_step, _NUMBER) and isinstance(min_step, _NUMBER)):
         name, value = ("max_step", max_step) if not isinstance(max_step, _NUMBER) else ("min_step", min_step)
         raise InvalidArgumentError(f"{name}: must be a number, got {value!r}")
@@ -413,9 +419,9 @@ def solve_ivp(
         int(max_steps),
         te,
         bool(dense_output),
-        funcs or None,
-        None if native is not None else (terminal or None),
-        None if native is not None else (direction or None),
+        funcs,
+        terminal,
+        direction,
         args,
         native,
         second_derivative,
@@ -423,4 +429,4 @@ def solve_ivp(
         jvp,
         dfdt,
     )
-    return _warn_fallbacks(_result(raw, m, None, has_events=events is not None))
+    return _result(raw, m, None)

@@ -67,7 +67,12 @@ fn copy_of<'py>(
 /// that Python can adopt it as the result's `__dict__` without converting
 /// field by field. The keys are interned: a fresh string per key and call
 /// was a noticeable part of a short run.
-fn result_dict<'py>(py: Python<'py>, sol: &Solution, step_doubling: bool) -> PyResult<Bound<'py, PyDict>> {
+fn result_dict<'py>(
+    py: Python<'py>,
+    sol: &Solution,
+    naccept: u64,
+    step_doubling: bool,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = copy_of(
         py,
         &RESULT_TEMPLATE,
@@ -94,8 +99,7 @@ fn result_dict<'py>(py: Python<'py>, sol: &Solution, step_doubling: bool) -> PyR
     d.set_item(intern!(py, "nsteps"), sol.nsteps)?;
     d.set_item(intern!(py, "status"), sol.status as i32)?;
     d.set_item(intern!(py, "message"), &sol.message)?;
-    // fixed steps: every step is accepted (the adaptive driver overwrites this)
-    d.set_item(intern!(py, "naccept"), sol.nsteps)?;
+    d.set_item(intern!(py, "naccept"), naccept)?;
     let extra = copy_of(
         py,
         &EXTRA_TEMPLATE,
@@ -111,6 +115,14 @@ fn result_dict<'py>(py: Python<'py>, sol: &Solution, step_doubling: bool) -> PyR
     }
     d.set_item(intern!(py, "extra"), extra)?;
     Ok(d)
+}
+
+/// A copy of the initial state, made with the GIL held (so nothing else can
+/// write the array meanwhile), without the numpy crate's borrow tracking
+/// of a `PyReadonlyArray`: on a short run that costs more than the copy.
+fn state_copy(y0: &Bound<'_, PyArray1<f64>>) -> Vec<f64> {
+    // a strided array (y0[::2]) has no slice; its view is copied instead
+    y0.to_vec().unwrap_or_else(|_| y0.to_owned_array().to_vec())
 }
 
 /// The interrupt poll for built-in systems: re-acquires the GIL to check signals.
@@ -136,7 +148,7 @@ pub fn solve_fixed<'py>(
     fun: &Bound<'py, PyAny>,
     t0: f64,
     t1: f64,
-    y0: PyReadonlyArray1<'py, f64>,
+    y0: &Bound<'py, PyArray1<f64>>,
     h: f64,
     t_eval: Option<PyReadonlyArray1<'py, f64>>,
     args: Option<Bound<'py, PyTuple>>,
@@ -146,7 +158,7 @@ pub fn solve_fixed<'py>(
     dfdt: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(py, || {
-        let y0 = y0.as_array().to_vec();
+        let y0 = state_copy(y0);
         let output = match &t_eval {
             Some(ts) => Output::At(ts.as_array().to_vec()),
             None => Output::EveryStep,
@@ -160,14 +172,15 @@ pub fn solve_fixed<'py>(
             let sol = py
                 .detach(|| integrate_fixed(&tab, &mut sys, (t0, t1), &y0, &opts, &mut || poll_signals(&mut interrupt)))
                 .map_err(|e| to_py(py, e))?;
-            return finish(py, sol.status, result_dict(py, &sol, false)?, interrupt, &sol);
+            // fixed steps: every step is accepted
+            return finish(py, sol.status, result_dict(py, &sol, sol.nsteps, false)?, interrupt, &sol);
         }
         let mut sys = PyCallable::new(py, fun, args, y0.len());
         sys.derivatives = Derivatives { jac, jvp, dfdt };
         let mut keep_going = || py.check_signals().is_ok();
         let sol = integrate_fixed(&tab, &mut sys, (t0, t1), &y0, &opts, &mut keep_going).map_err(|e| to_py(py, e))?;
         let pending = pending_error(py, &sol, sys.error.take());
-        finish(py, sol.status, result_dict(py, &sol, false)?, pending, &sol)
+        finish(py, sol.status, result_dict(py, &sol, sol.nsteps, false)?, pending, &sol)
     })
 }
 
@@ -373,6 +386,8 @@ type LinearEventSpec = (Vec<f64>, f64, u64, f64);
 /// Integrate adaptively. `controller` is (safety, beta, fac_min, fac_max);
 /// `estimator` is "auto", "doubling" or "doubling-extrapolate"; `events` a
 /// list of callables with `terminal` (int) and `direction` given alongside.
+/// The result's `t_events` and `y_events` are lists when `events` or
+/// `linear_events` is given (even empty), None otherwise.
 #[pyfunction]
 #[pyo3(signature = (method, fun, t0, t1, y0, rtol, atol, controller, estimator = "auto", first_step = None,
                     max_step = f64::INFINITY, min_step = 0.0, max_steps = 1_000_000, t_eval = None,
@@ -385,7 +400,7 @@ pub fn solve_adaptive<'py>(
     fun: &Bound<'py, PyAny>,
     t0: f64,
     t1: f64,
-    y0: PyReadonlyArray1<'py, f64>,
+    y0: &Bound<'py, PyArray1<f64>>,
     rtol: f64,
     atol: &Bound<'py, PyAny>,
     controller: (f64, f64, f64, f64),
@@ -407,7 +422,8 @@ pub fn solve_adaptive<'py>(
     dfdt: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(py, || {
-        let y0 = y0.as_array().to_vec();
+        let y0 = state_copy(y0);
+        let has_events = events.is_some() || linear_events.is_some();
         let native = LinearEvents(
             linear_events
                 .unwrap_or_default()
@@ -493,26 +509,34 @@ pub fn solve_adaptive<'py>(
             Ok(out) => out,
             Err(e) => return Err(fun_error.unwrap_or_else(|| to_py(py, e))),
         };
-        let d = adaptive_dict(py, &out, t0)?;
+        let d = adaptive_dict(py, &out, t0, has_events)?;
         let pending = pending_error(py, &out.sol, fun_error);
         finish(py, out.sol.status, d, pending, &out.sol)
     })
 }
 
-fn adaptive_dict<'py>(py: Python<'py>, out: &AdaptiveSolution, t0: f64) -> PyResult<Bound<'py, PyDict>> {
-    let d = result_dict(py, &out.sol, out.step_doubling)?;
-    d.set_item(intern!(py, "naccept"), out.naccept)?;
+/// The result of an adaptive run; `t_events` and `y_events` stay None (as
+/// SciPy leaves them) unless events were given.
+fn adaptive_dict<'py>(
+    py: Python<'py>,
+    out: &AdaptiveSolution,
+    t0: f64,
+    has_events: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = result_dict(py, &out.sol, out.naccept, out.step_doubling)?;
     d.set_item(intern!(py, "nreject"), out.nreject)?;
-    let n = out.sol.n;
-    let t_events = PyList::empty(py);
-    let y_events = PyList::empty(py);
-    for (ts, ys) in out.t_events.iter().zip(&out.y_events) {
-        t_events.append(PyArray1::from_slice(py, ts))?;
-        let arr = states(py, n, ys);
-        y_events.append(arr.call_method0("transpose")?.call_method0("copy")?)?;
+    if has_events {
+        let n = out.sol.n;
+        let t_events = PyList::empty(py);
+        let y_events = PyList::empty(py);
+        for (ts, ys) in out.t_events.iter().zip(&out.y_events) {
+            t_events.append(PyArray1::from_slice(py, ts))?;
+            let arr = states(py, n, ys);
+            y_events.append(arr.call_method0("transpose")?.call_method0("copy")?)?;
+        }
+        d.set_item(intern!(py, "t_events"), t_events)?;
+        d.set_item(intern!(py, "y_events"), y_events)?;
     }
-    d.set_item(intern!(py, "t_events"), t_events)?;
-    d.set_item(intern!(py, "y_events"), y_events)?;
     if let Some(seg) = &out.dense {
         let t_end = out.sol.t_stop;
         let (lo, hi) = if t_end >= t0 { (t0, t_end) } else { (t_end, t0) };

@@ -312,6 +312,10 @@ fn validate(n: usize, t0: f64, t1: f64, y0: &[f64], o: &AdaptiveOptions) -> Resu
     Ok(())
 }
 
+/// The number of state values reserved for the output of a run at its start
+/// (1 KiB).
+const SHORT_RUN_STATES: usize = 128;
+
 /// COUNT slices of length n, one after another, from the start of `work`
 /// (which holds at least COUNT * n values).
 fn split_work<const COUNT: usize>(mut work: &mut [f64], n: usize) -> [&mut [f64]; COUNT] {
@@ -487,9 +491,11 @@ impl<'a> Loop<'a> {
         let record_all = opts.t_eval.is_none();
         if record_all {
             // room for a short run's steps at once, instead of a reallocation
-            // each time the output doubles
+            // each time the output doubles; at most 1 KiB of states, which
+            // glibc's malloc serves from its per-thread cache (a larger block
+            // takes a slower path through its bins, on every call)
             self.out.sol.t.reserve(64);
-            self.out.sol.y.reserve(64 * n);
+            self.out.sol.y.reserve((64 * n).min(SHORT_RUN_STATES));
             self.out.sol.t.push(self.t0);
             self.out.sol.y.extend_from_slice(y0);
         } else {

@@ -648,8 +648,7 @@ impl<'a> Loop<'a> {
                 }
                 if last {
                     self.out.sol.status = Status::Finished;
-                    self.out.sol.message =
-                        "The solver successfully reached the end of the integration interval.".to_string();
+                    self.out.sol.message = crate::driver::FINISHED.to_string();
                     self.out.sol.t_stop = self.t1;
                     break;
                 }

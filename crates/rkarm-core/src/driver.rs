@@ -20,6 +20,9 @@ pub enum Output {
     At(Vec<f64>),
 }
 
+/// The message of a run that reached the end of its span (SciPy's).
+pub const FINISHED: &str = "The solver successfully reached the end of the integration interval.";
+
 /// How a run ended (SciPy's convention: 0 reached the end, -1 failed).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Status {
@@ -247,7 +250,7 @@ pub fn integrate_fixed<S: OdeSystem + ?Sized>(
         }
     }
     if sol.status == Status::Finished {
-        sol.message = "The solver successfully reached the end of the integration interval.".to_string();
+        sol.message = FINISHED.to_string();
         sol.t_stop = t1;
     }
     sol.nfev = stepper.nfev();

@@ -14,7 +14,7 @@ use rkarm_core::adaptive::{
     integrate_adaptive, AdaptiveOptions, AdaptiveSolution, Controller, Estimator, Events, LinearEvent, LinearEvents,
 };
 use rkarm_core::dense::DenseSegments;
-use rkarm_core::driver::{integrate_fixed, FixedOptions, Output, Solution, Status};
+use rkarm_core::driver::{integrate_fixed, FixedOptions, Output, Solution, Status, FINISHED};
 use rkarm_core::special::limiting::SecondDerivative;
 use rkarm_core::system::OdeSystem;
 use rkarm_core::CoreError;
@@ -44,18 +44,32 @@ pub(crate) fn states<'py>(py: Python<'py>, n: usize, flat: &[f64]) -> Bound<'py,
 static RESULT_TEMPLATE: PyOnceLock<Py<PyDict>> = PyOnceLock::new();
 static EXTRA_TEMPLATE: PyOnceLock<Py<PyDict>> = PyOnceLock::new();
 
-/// A copy of a dict made once, with these keys and values (0 for None):
-/// one allocation of the right size, where inserting the keys one by one
-/// would resize the dict as it grows.
+/// A value of a template dict.
+enum Value {
+    None,
+    Int(i64),
+    Bool(bool),
+    Text(&'static str),
+}
+
+/// A copy of a dict made once, with these keys and values: one allocation
+/// of the right size, where inserting the keys one by one would resize the
+/// dict as it grows.
 fn copy_of<'py>(
     py: Python<'py>,
     cell: &'static PyOnceLock<Py<PyDict>>,
-    entries: &[(&str, Option<i64>)],
+    entries: &[(&str, Value)],
 ) -> PyResult<Bound<'py, PyDict>> {
     let template = cell.get_or_try_init(py, || -> PyResult<Py<PyDict>> {
         let d = PyDict::new(py);
         for (key, value) in entries {
-            d.set_item(PyString::intern(py, key), value)?;
+            let key = PyString::intern(py, key);
+            match *value {
+                Value::None => d.set_item(key, py.None())?,
+                Value::Int(x) => d.set_item(key, x)?,
+                Value::Bool(x) => d.set_item(key, x)?,
+                Value::Text(x) => d.set_item(key, x)?,
+            }
         }
         Ok(d.unbind())
     })?;
@@ -66,7 +80,8 @@ fn copy_of<'py>(
 /// `method` and `h`, which the Python side adds), already of their types, so
 /// that Python can adopt it as the result's `__dict__` without converting
 /// field by field. The keys are interned: a fresh string per key and call
-/// was a noticeable part of a short run.
+/// was a noticeable part of a short run; so is each value set, and the
+/// template's status and message are those of a run that reached its end.
 fn result_dict<'py>(
     py: Python<'py>,
     sol: &Solution,
@@ -77,36 +92,43 @@ fn result_dict<'py>(
         py,
         &RESULT_TEMPLATE,
         &[
-            ("t", None),
-            ("y", None),
-            ("nfev", None),
-            ("nsteps", None),
-            ("status", None),
-            ("message", None),
-            ("sol", None),
-            ("t_events", None),
-            ("y_events", None),
-            ("njev", Some(0)),
-            ("nlu", Some(0)),
-            ("naccept", None),
-            ("nreject", Some(0)),
-            ("extra", None),
+            ("t", Value::None),
+            ("y", Value::None),
+            ("nfev", Value::None),
+            ("nsteps", Value::None),
+            ("status", Value::Int(Status::Finished as i64)),
+            ("message", Value::Text(FINISHED)),
+            ("sol", Value::None),
+            ("t_events", Value::None),
+            ("y_events", Value::None),
+            ("njev", Value::Int(0)),
+            ("nlu", Value::Int(0)),
+            ("naccept", Value::None),
+            ("nreject", Value::Int(0)),
+            ("extra", Value::None),
         ],
     )?;
     d.set_item(intern!(py, "t"), PyArray1::from_slice(py, &sol.t))?;
     d.set_item(intern!(py, "y"), states(py, sol.n, &sol.y))?;
     d.set_item(intern!(py, "nfev"), sol.nfev)?;
     d.set_item(intern!(py, "nsteps"), sol.nsteps)?;
-    d.set_item(intern!(py, "status"), sol.status as i32)?;
-    d.set_item(intern!(py, "message"), &sol.message)?;
+    if sol.status != Status::Finished || sol.message != FINISHED {
+        d.set_item(intern!(py, "status"), sol.status as i32)?;
+        d.set_item(intern!(py, "message"), &sol.message)?;
+    }
     d.set_item(intern!(py, "naccept"), naccept)?;
     let extra = copy_of(
         py,
         &EXTRA_TEMPLATE,
-        &[("step_doubling", Some(0)), ("n_second_derivatives", Some(0)), ("mean_fallbacks", Some(0))],
+        &[
+            ("step_doubling", Value::Bool(false)),
+            ("n_second_derivatives", Value::Int(0)),
+            ("mean_fallbacks", Value::Int(0)),
+        ],
     )?;
-    // the template holds 0 here; the field is a bool
-    extra.set_item(intern!(py, "step_doubling"), step_doubling)?;
+    if step_doubling {
+        extra.set_item(intern!(py, "step_doubling"), true)?;
+    }
     if sol.counters.second_derivatives > 0 {
         extra.set_item(intern!(py, "n_second_derivatives"), sol.counters.second_derivatives)?;
     }

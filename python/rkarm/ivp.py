@@ -38,6 +38,9 @@ CONTROLLERS: dict[str, tuple[float, float, float, float]] = {
 }
 
 _EPS = float(np.finfo(float).eps)
+#: The smallest rtol used (a smaller one is raised to it, with a warning).
+_RTOL_FLOOR = 100 * _EPS
+_INF = math.inf
 
 #: SciPy's method names, mapped to rkarm's canonical names.
 SCIPY_NAMES = {"RK23": "BS3", "RK45": "DOPRI5", "DOP853": "DOP853"}
@@ -165,9 +168,10 @@ def _warn_fallbacks(res: OdeResult) -> None:
 def _controller(spec: str | dict[str, float] | tuple[float, ...], m: Method) -> tuple[float, float, float, float]:
     if isinstance(spec, str):
         key = "hairer-dop853" if spec == "hairer" and m.name == "DOP853" else spec
-        if key not in CONTROLLERS:
+        found = CONTROLLERS.get(key)
+        if found is None:
             raise InvalidArgumentError(f"controller: '{spec}' is not one of {sorted(CONTROLLERS)} (or a dict)")
-        return CONTROLLERS[key]
+        return found
     if isinstance(spec, dict):
         base = dict(zip(("safety", "beta", "fac_min", "fac_max"), CONTROLLERS["hairer"], strict=True))
         unknown = set(spec) - set(base)
@@ -223,7 +227,7 @@ def _event_args(events: Any, n: int) -> tuple[list[Any] | None, list[int] | None
 
 def _tolerances(rtol: float, atol: float | ArrayLike, n: int) -> tuple[float, float | NDArray[np.float64]]:
     """rtol as a float, atol as a float or an array of shape (n,)."""
-    if type(rtol) is float and 100 * _EPS <= rtol < math.inf and type(atol) is float and 0.0 <= atol < math.inf:
+    if type(rtol) is float and _RTOL_FLOOR <= rtol < _INF and type(atol) is float and 0.0 <= atol < _INF:
         return rtol, atol  # the common case, valid as given
     if isinstance(rtol, int | float) and not isinstance(rtol, bool):
         rr = float(rtol)
@@ -234,9 +238,9 @@ def _tolerances(rtol: float, atol: float | ArrayLike, n: int) -> tuple[float, fl
         rr = float(r)
     if not (math.isfinite(rr) and rr > 0):
         raise InvalidArgumentError(f"rtol: must be positive and finite, got {rr}")
-    if rr < 100 * _EPS:
-        warnings.warn(f"rtol={rr} is below 100*eps; using {100 * _EPS:.3g}", stacklevel=3)
-        rr = 100 * _EPS
+    if rr < _RTOL_FLOOR:
+        warnings.warn(f"rtol={rr} is below 100*eps; using {_RTOL_FLOOR:.3g}", stacklevel=3)
+        rr = _RTOL_FLOOR
     if isinstance(atol, int | float) and not isinstance(atol, bool):
         if not (math.isfinite(atol) and atol >= 0):
             raise InvalidArgumentError("atol: must be non-negative and finite")

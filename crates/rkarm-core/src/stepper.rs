@@ -85,11 +85,10 @@ impl<'t> RkStepper<'t> {
     }
 
     /// `stages`, and with y_new the error estimates err_e = h sum_j (b_j -
-    /// bh_e,j) k_j of the embedded weights `embedded[e]` into `errors[e]`.
-    /// The sums are formed in one pass over the stages, side by side: each
-    /// is a chain of dependent additions, so one after another they would
-    /// wait on each other's latency. Each sum adds the same terms in the same
-    /// order as `combine` would, so the values are the same.
+    /// bh_e,j) k_j of the embedded weights `embedded[e]` into `errors[e]`,
+    /// all in one pass over the stages instead of one pass each. Each sum
+    /// adds the same terms in the same order as `combine` would, so the
+    /// values are the same.
     pub fn stages_with_errors<S: OdeSystem + ?Sized, const E: usize>(
         &mut self,
         sys: &mut S,
@@ -294,5 +293,33 @@ fn fixed_with_errors<const N: usize, const E: usize>(
     y_new[..N].copy_from_slice(&acc);
     for (err, e) in errors.into_iter().zip(&acc_err) {
         err[..N].copy_from_slice(e);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The fused sums are `linear_combination`'s, to the bit, for the
+    /// fixed-size dimensions and the general loop alike.
+    #[test]
+    fn combination_with_errors_matches_linear_combination() {
+        let b = [0.1, 0.0, 0.45, 0.3, 0.15];
+        let (b5, b3) = ([0.12, 0.0, 0.4, 0.33, 0.15], [0.1, 0.05, 0.45, 0.3, 0.1]);
+        let h = 0.37;
+        for n in 1..=9 {
+            let k: Vec<f64> = (0..b.len() * n).map(|i| ((i * 7919 % 113) as f64 - 50.0) / 17.0).collect();
+            let y: Vec<f64> = (0..n).map(|i| 1.0 / (i as f64 + 3.0)).collect();
+            let (mut y_new, mut e5, mut e3) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            combination_with_errors(&k, &y, h, &b, &mut y_new, [&b5, &b3], [&mut e5, &mut e3]);
+            let mut expected = vec![0.0; n];
+            linear_combination(&mut expected, Some(&y), h, &b, &k);
+            assert_eq!(y_new, expected, "y_new, n = {n}");
+            for (err, bh) in [(&e5, &b5), (&e3, &b3)] {
+                let w: Vec<f64> = b.iter().zip(bh).map(|(x, y)| x - y).collect();
+                linear_combination(&mut expected, None, h, &w, &k);
+                assert_eq!(*err, expected, "error estimate, n = {n}");
+            }
+        }
     }
 }

@@ -12,7 +12,6 @@ use crate::driver::{Solution, Status};
 use crate::error::{CoreError, Result};
 use crate::kernel::{Counters, Kernel, Scheme};
 use crate::special::limiting::SecondDerivative;
-use crate::stepper::RkStepper;
 use crate::system::OdeSystem;
 use crate::tableau::Tableau;
 
@@ -181,14 +180,16 @@ pub struct AdaptiveSolution {
     pub step_doubling: bool,
 }
 
-/// How the error of a trial step is formed from the stages.
-enum ErrorWeights {
+/// How the error of a trial step is formed from the stages (the embedded
+/// weights b_hat are the tableau's own: the differences b - b_hat are formed
+/// as the stages are summed, with no copy per run).
+enum ErrorWeights<'a> {
     /// err = h * sum (b - b_hat)_i k_i
-    Single(Vec<f64>),
+    Single(&'a [f64]),
     /// Hairer's DOP853: err5, err3 combined as err5^2 / sqrt(err5^2 + 0.01 err3^2)
     Combined {
-        e5: Vec<f64>,
-        e3: Vec<f64>,
+        b5: &'a [f64],
+        b3: &'a [f64],
     },
     Doubling {
         extrapolate: bool,
@@ -196,17 +197,13 @@ enum ErrorWeights {
 }
 
 /// The exponent q + 1 of the controller for an estimate of local order q + 1.
-fn error_order(scheme: &Scheme, weights: &ErrorWeights) -> usize {
+fn error_order(scheme: &Scheme, weights: &ErrorWeights<'_>) -> usize {
     let p = scheme.order();
     match (weights, scheme.tableau()) {
         (ErrorWeights::Single(_), Some(tab)) => p.min(tab.embedded[0].0) + 1,
         (ErrorWeights::Combined { .. }, _) => p,
         _ => p + 1,
     }
-}
-
-fn diff(b: &[f64], bh: &[f64]) -> Vec<f64> {
-    b.iter().zip(bh).map(|(x, y)| x - y).collect()
 }
 
 /// Weighted RMS norm: sqrt(mean((e_i / (atol_i + rtol max(|y_i|, |y1_i|)))^2)).
@@ -237,28 +234,33 @@ fn error_norms(e: &[f64], e3: &[f64], y: &[f64], y1: &[f64], rtol: f64, atol: &[
 /// Hairer's starting step (dopri5.f, HINIT): an explicit Euler step probes the
 /// second derivative; h^order * max(|f0|, |f'|) = 0.01 in the scaled norm.
 /// Costs one evaluation of f. (Hairer's norms are sums, not means, of squares.)
+/// `scratch` is three work arrays of y's length (for the scales, the Euler
+/// step and f there), whose values it overwrites.
 #[allow(clippy::too_many_arguments)]
 fn initial_step<S: OdeSystem + ?Sized>(
     sys: &mut S,
     t: f64,
-    y: &[f64],
-    f0: &[f64],
+    (y, f0): (&[f64], &[f64]),
+    scratch: [&mut [f64]; 3],
     dir: f64,
     order: usize,
-    rtol: f64,
-    atol: &[f64],
+    (rtol, atol): (f64, &[f64]),
     hmax: f64,
     nfev: &mut u64,
 ) -> Result<f64> {
     let n = y.len();
-    let sk: Vec<f64> = (0..n).map(|i| atol[i] + rtol * y[i].abs()).collect();
+    let [sk, y1, f1] = scratch;
+    for i in 0..n {
+        sk[i] = atol[i] + rtol * y[i].abs();
+    }
     let dnf: f64 = (0..n).map(|i| (f0[i] / sk[i]).powi(2)).sum();
     let dny: f64 = (0..n).map(|i| (y[i] / sk[i]).powi(2)).sum();
     let mut h = if dnf <= 1e-10 || dny <= 1e-10 { 1e-6 } else { (dny / dnf).sqrt() * 0.01 };
     h = h.min(hmax) * dir;
-    let y1: Vec<f64> = (0..n).map(|i| y[i] + h * f0[i]).collect();
-    let mut f1 = vec![0.0; n];
-    sys.rhs(t + h, &y1, &mut f1)?;
+    for i in 0..n {
+        y1[i] = y[i] + h * f0[i];
+    }
+    sys.rhs(t + h, y1, f1)?;
     *nfev += 1;
     let der2 = (0..n).map(|i| ((f1[i] - f0[i]) / sk[i]).powi(2)).sum::<f64>().sqrt() / h.abs();
     let der12 = der2.max(dnf.sqrt());
@@ -308,6 +310,20 @@ fn validate(n: usize, t0: f64, t1: f64, y0: &[f64], o: &AdaptiveOptions) -> Resu
         crate::driver::validate_t_eval(ts, (t0, t1), 1e-12)?;
     }
     Ok(())
+}
+
+/// The number of state values reserved for the output of a run at its start
+/// (1 KiB).
+const SHORT_RUN_STATES: usize = 128;
+
+/// COUNT slices of length n, one after another, from the start of `work`
+/// (which holds at least COUNT * n values).
+fn split_work<const COUNT: usize>(mut work: &mut [f64], n: usize) -> [&mut [f64]; COUNT] {
+    std::array::from_fn(|_| {
+        let (head, tail) = std::mem::take(&mut work).split_at_mut(n);
+        work = tail;
+        head
+    })
 }
 
 /// Find the root of g on [a, b] (g(a), g(b) of opposite sign or zero) by the
@@ -378,7 +394,7 @@ struct Loop<'a> {
     t1: f64,
     dir: f64,
     atol: Vec<f64>,
-    weights: ErrorWeights,
+    weights: ErrorWeights<'a>,
     alpha: f64,
     hmax: f64,
     out: AdaptiveSolution,
@@ -396,8 +412,8 @@ impl<'a> Loop<'a> {
             (Estimator::Auto, None) => ErrorWeights::Doubling { extrapolate: false },
             (Estimator::Auto, Some(tab)) => match tab.embedded.as_slice() {
                 [] => ErrorWeights::Doubling { extrapolate: false },
-                [(_, bh)] => ErrorWeights::Single(diff(&tab.b, bh)),
-                [(_, b5), (_, b3), ..] => ErrorWeights::Combined { e5: diff(&tab.b, b5), e3: diff(&tab.b, b3) },
+                [(_, bh)] => ErrorWeights::Single(bh),
+                [(_, b5), (_, b3), ..] => ErrorWeights::Combined { b5, b3 },
             },
         };
         let q1 = error_order(scheme, &weights) as f64;
@@ -463,14 +479,11 @@ impl<'a> Loop<'a> {
         // work arrays are a noticeable part of a short run otherwise
         let doubling = matches!(self.weights, ErrorWeights::Doubling { .. });
         let mut half = doubling.then(|| Kernel::new(self.scheme, n, opts.second_derivative));
-        let mut big = vec![0.0; n];
-        let mut y = y0.to_vec();
-        let mut y_new = vec![0.0; n];
-        let mut y_mid = vec![0.0; n];
-        let mut err = vec![0.0; n];
-        let mut err3 = vec![0.0; n];
-        let mut f0 = vec![0.0; n];
-        let mut f_new = vec![0.0; n];
+        // the loop's work arrays, in one allocation: one each was a
+        // noticeable part of a short run
+        let mut work = vec![0.0; 8 * n];
+        let [mut y, mut y_new, y_mid, big, err, err3, mut f0, mut f_new] = split_work(&mut work, n);
+        y.copy_from_slice(y0);
         let mut g_old = vec![0.0; events.count()];
         let mut g_new = vec![0.0; events.count()];
         let mut nfev = 0u64;
@@ -478,15 +491,17 @@ impl<'a> Loop<'a> {
         let record_all = opts.t_eval.is_none();
         if record_all {
             // room for a short run's steps at once, instead of a reallocation
-            // each time the output doubles
+            // each time the output doubles; at most 1 KiB of states, which
+            // glibc's malloc serves from its per-thread cache (a larger block
+            // takes a slower path through its bins, on every call)
             self.out.sol.t.reserve(64);
-            self.out.sol.y.reserve(64 * n);
+            self.out.sol.y.reserve((64 * n).min(SHORT_RUN_STATES));
             self.out.sol.t.push(self.t0);
             self.out.sol.y.extend_from_slice(y0);
         } else {
             self.emit_t_eval_at_start(y0);
         }
-        let first = sys.rhs(self.t0, &y, &mut f0);
+        let first = sys.rhs(self.t0, y, f0);
         nfev += 1;
         if let Err(e) = first {
             self.out.sol.error = Some(e.clone());
@@ -499,7 +514,7 @@ impl<'a> Loop<'a> {
             ));
         }
         if events.count() > 0 {
-            events.eval(self.t0, &y, &mut g_old)?;
+            events.eval(self.t0, y, &mut g_old)?;
         }
         let order_for_h0 = match self.weights {
             ErrorWeights::Single(_) | ErrorWeights::Doubling { .. } => error_order(self.scheme, &self.weights),
@@ -508,15 +523,16 @@ impl<'a> Loop<'a> {
         let mut h = match opts.first_step {
             Some(h) => h.min(self.hmax),
             None => {
+                // y_new, err and err3 are not in use yet: the probe's scratch
+                let scratch = [&mut *y_new, &mut *err, &mut *err3];
                 match initial_step(
                     sys,
                     self.t0,
-                    &y,
-                    &f0,
+                    (y, f0),
+                    scratch,
                     self.dir,
                     order_for_h0,
-                    opts.rtol,
-                    &self.atol,
+                    (opts.rtol, &self.atol),
                     self.hmax,
                     &mut nfev,
                 ) {
@@ -536,7 +552,7 @@ impl<'a> Loop<'a> {
         let mut last = false;
         let ctl = opts.controller;
         let mut nonfinite_note = String::new();
-        main.set_first_stage(&f0);
+        main.set_first_stage(f0);
 
         loop {
             if self.out.sol.nsteps >= opts.max_steps {
@@ -564,20 +580,13 @@ impl<'a> Loop<'a> {
             self.out.sol.nsteps += 1;
 
             // the trial step and its error estimate
-            let trial = self.trial_step(
-                sys,
-                (&mut main, &mut half),
-                (t, h),
-                (&y, &f0),
-                (&mut y_new, &mut y_mid, &mut big),
-                (&mut err, &mut err3),
-            );
+            let trial = self.trial_step(sys, (&mut main, &mut half), (t, h), (y, f0), (y_new, y_mid, big), (err, err3));
             if let Err(e) = trial {
                 self.out.sol.error = Some(e.clone());
                 self.fail(t, e.to_string());
                 break;
             }
-            let err_norm = self.estimate(&y, &y_new, &err, &err3, h);
+            let err_norm = self.estimate(y, y_new, err, err3, h);
             let finite = err_norm.is_finite() && y_new.iter().all(|x| x.is_finite());
             if finite && err_norm <= 1.0 {
                 // accepted: the next step from this error and the previous one
@@ -587,13 +596,13 @@ impl<'a> Loop<'a> {
                 err_prev = err_norm.max(1e-4);
                 self.out.naccept += 1;
                 let t_new = if last { self.t1 } else { t + h };
-                if let Err(e) = self.finish_step(sys, &mut main, t, h, &y, &f0, &y_new, &mut f_new) {
+                if let Err(e) = self.finish_step(sys, &mut main, t, h, y, f0, y_new, f_new) {
                     self.out.sol.error = Some(e.clone());
                     self.fail(t, e.to_string());
                     break;
                 }
                 if self.needs_segment(events.count()) {
-                    self.build_segment(&main, t, h, &y, &f0, &y_new, &f_new);
+                    self.build_segment(&main, t, h, y, f0, y_new, f_new);
                 }
                 if let Some(dense) = self.out.dense.as_mut() {
                     let c = &self.current;
@@ -605,7 +614,7 @@ impl<'a> Loop<'a> {
                 // events in (t, t_new]
                 let mut stop_at: Option<f64> = None;
                 if events.count() > 0 {
-                    match self.handle_events(events, t, t_new, &y_new, &mut g_old, &mut g_new) {
+                    match self.handle_events(events, t, t_new, y_new, &mut g_old, &mut g_new) {
                         Ok(s) => stop_at = s,
                         Err(e) => {
                             self.out.sol.error = Some(e.clone());
@@ -622,14 +631,14 @@ impl<'a> Loop<'a> {
                         self.current.eval_segment(0, t_end, &mut ye);
                         self.out.sol.y.extend_from_slice(&ye);
                     } else {
-                        self.out.sol.y.extend_from_slice(&y_new);
+                        self.out.sol.y.extend_from_slice(y_new);
                     }
                 } else {
-                    self.emit_t_eval(t_end, &y_new, stop_at.is_none() && last);
+                    self.emit_t_eval(t_end, y_new, stop_at.is_none() && last);
                 }
                 std::mem::swap(&mut y, &mut y_new);
                 std::mem::swap(&mut f0, &mut f_new);
-                main.set_first_stage(&f0);
+                main.set_first_stage(f0);
                 t = t_new;
                 if let Some(te) = stop_at {
                     self.out.sol.status = Status::Event;
@@ -639,8 +648,7 @@ impl<'a> Loop<'a> {
                 }
                 if last {
                     self.out.sol.status = Status::Finished;
-                    self.out.sol.message =
-                        "The solver successfully reached the end of the integration interval.".to_string();
+                    self.out.sol.message = crate::driver::FINISHED.to_string();
                     self.out.sol.t_stop = self.t1;
                     break;
                 }
@@ -669,7 +677,7 @@ impl<'a> Loop<'a> {
                 rejected = true;
                 last = false;
                 self.out.nreject += 1;
-                main.set_first_stage(&f0);
+                main.set_first_stage(f0);
             }
         }
         self.out.sol.nfev = nfev + main.nfev() + half.as_ref().map_or(0, |k| k.nfev());
@@ -690,16 +698,17 @@ impl<'a> Loop<'a> {
         (y_new, y_mid, big): (&mut [f64], &mut [f64], &mut [f64]),
         (err, err3): (&mut [f64], &mut [f64]),
     ) -> Result<()> {
-        main.trial(sys, t, h, y, y_new)?;
         let no_tableau = || CoreError::invalid("method", "an embedded error estimate needs a Butcher tableau");
-        match &self.weights {
-            ErrorWeights::Single(e) => weighted(main.rk().ok_or_else(no_tableau)?, h, e, err),
-            ErrorWeights::Combined { e5, e3 } => {
-                let rk = main.rk().ok_or_else(no_tableau)?;
-                weighted(rk, h, e5, err);
-                weighted(rk, h, e3, err3);
+        match self.weights {
+            ErrorWeights::Single(bh) => {
+                main.rk_mut().ok_or_else(no_tableau)?.stages_with_errors(sys, (t, h), y, y_new, [bh], [err])?;
+            }
+            ErrorWeights::Combined { b5, b3 } => {
+                let rk = main.rk_mut().ok_or_else(no_tableau)?;
+                rk.stages_with_errors(sys, (t, h), y, y_new, [b5, b3], [err, err3])?;
             }
             ErrorWeights::Doubling { extrapolate } => {
+                main.trial(sys, t, h, y, y_new)?;
                 let half = half.as_mut().ok_or_else(|| CoreError::invalid("method", "no stepper for half steps"))?;
                 // two half steps from the same first stage
                 big.copy_from_slice(y_new);
@@ -710,7 +719,7 @@ impl<'a> Loop<'a> {
                 let denom = 2f64.powi(self.scheme.order() as i32) - 1.0;
                 for i in 0..self.n {
                     err[i] = (y_new[i] - big[i]) / denom;
-                    if *extrapolate {
+                    if extrapolate {
                         y_new[i] += err[i];
                     }
                 }
@@ -877,11 +886,6 @@ impl<'a> Loop<'a> {
         }
         Ok(stop)
     }
-}
-
-/// err = h * sum_i w_i k_i
-fn weighted(stepper: &RkStepper<'_>, h: f64, w: &[f64], err: &mut [f64]) {
-    crate::stepper::linear_combination(err, None, h, w, stepper.stages_slice());
 }
 
 #[cfg(test)]

@@ -3,7 +3,7 @@
 
 use crate::errors::{guarded, rkarm_error, to_py};
 use crate::methods::CoreMethod;
-use crate::systems::{Builtin, CoreSystem, Derivatives, PyCallable};
+use crate::systems::{with_concrete_system, Builtin, CoreSystem, Derivatives, PyCallable};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::intern;
@@ -14,7 +14,7 @@ use rkarm_core::adaptive::{
     integrate_adaptive, AdaptiveOptions, AdaptiveSolution, Controller, Estimator, Events, LinearEvent, LinearEvents,
 };
 use rkarm_core::dense::DenseSegments;
-use rkarm_core::driver::{integrate_fixed, FixedOptions, Output, Solution, Status};
+use rkarm_core::driver::{integrate_fixed, FixedOptions, Output, Solution, Status, FINISHED};
 use rkarm_core::special::limiting::SecondDerivative;
 use rkarm_core::system::OdeSystem;
 use rkarm_core::CoreError;
@@ -44,18 +44,32 @@ pub(crate) fn states<'py>(py: Python<'py>, n: usize, flat: &[f64]) -> Bound<'py,
 static RESULT_TEMPLATE: PyOnceLock<Py<PyDict>> = PyOnceLock::new();
 static EXTRA_TEMPLATE: PyOnceLock<Py<PyDict>> = PyOnceLock::new();
 
-/// A copy of a dict made once, with these keys and values (0 for None):
-/// one allocation of the right size, where inserting the keys one by one
-/// would resize the dict as it grows.
+/// A value of a template dict.
+enum Value {
+    None,
+    Int(i64),
+    Bool(bool),
+    Text(&'static str),
+}
+
+/// A copy of a dict made once, with these keys and values: one allocation
+/// of the right size, where inserting the keys one by one would resize the
+/// dict as it grows.
 fn copy_of<'py>(
     py: Python<'py>,
     cell: &'static PyOnceLock<Py<PyDict>>,
-    entries: &[(&str, Option<i64>)],
+    entries: &[(&str, Value)],
 ) -> PyResult<Bound<'py, PyDict>> {
     let template = cell.get_or_try_init(py, || -> PyResult<Py<PyDict>> {
         let d = PyDict::new(py);
         for (key, value) in entries {
-            d.set_item(PyString::intern(py, key), value)?;
+            let key = PyString::intern(py, key);
+            match *value {
+                Value::None => d.set_item(key, py.None())?,
+                Value::Int(x) => d.set_item(key, x)?,
+                Value::Bool(x) => d.set_item(key, x)?,
+                Value::Text(x) => d.set_item(key, x)?,
+            }
         }
         Ok(d.unbind())
     })?;
@@ -66,43 +80,55 @@ fn copy_of<'py>(
 /// `method` and `h`, which the Python side adds), already of their types, so
 /// that Python can adopt it as the result's `__dict__` without converting
 /// field by field. The keys are interned: a fresh string per key and call
-/// was a noticeable part of a short run.
-fn result_dict<'py>(py: Python<'py>, sol: &Solution, step_doubling: bool) -> PyResult<Bound<'py, PyDict>> {
+/// was a noticeable part of a short run; so is each value set, and the
+/// template's status and message are those of a run that reached its end.
+fn result_dict<'py>(
+    py: Python<'py>,
+    sol: &Solution,
+    naccept: u64,
+    step_doubling: bool,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = copy_of(
         py,
         &RESULT_TEMPLATE,
         &[
-            ("t", None),
-            ("y", None),
-            ("nfev", None),
-            ("nsteps", None),
-            ("status", None),
-            ("message", None),
-            ("sol", None),
-            ("t_events", None),
-            ("y_events", None),
-            ("njev", Some(0)),
-            ("nlu", Some(0)),
-            ("naccept", None),
-            ("nreject", Some(0)),
-            ("extra", None),
+            ("t", Value::None),
+            ("y", Value::None),
+            ("nfev", Value::None),
+            ("nsteps", Value::None),
+            ("status", Value::Int(Status::Finished as i64)),
+            ("message", Value::Text(FINISHED)),
+            ("sol", Value::None),
+            ("t_events", Value::None),
+            ("y_events", Value::None),
+            ("njev", Value::Int(0)),
+            ("nlu", Value::Int(0)),
+            ("naccept", Value::None),
+            ("nreject", Value::Int(0)),
+            ("extra", Value::None),
         ],
     )?;
     d.set_item(intern!(py, "t"), PyArray1::from_slice(py, &sol.t))?;
     d.set_item(intern!(py, "y"), states(py, sol.n, &sol.y))?;
     d.set_item(intern!(py, "nfev"), sol.nfev)?;
     d.set_item(intern!(py, "nsteps"), sol.nsteps)?;
-    d.set_item(intern!(py, "status"), sol.status as i32)?;
-    d.set_item(intern!(py, "message"), &sol.message)?;
-    // fixed steps: every step is accepted (the adaptive driver overwrites this)
-    d.set_item(intern!(py, "naccept"), sol.nsteps)?;
+    if sol.status != Status::Finished || sol.message != FINISHED {
+        d.set_item(intern!(py, "status"), sol.status as i32)?;
+        d.set_item(intern!(py, "message"), &sol.message)?;
+    }
+    d.set_item(intern!(py, "naccept"), naccept)?;
     let extra = copy_of(
         py,
         &EXTRA_TEMPLATE,
-        &[("step_doubling", Some(0)), ("n_second_derivatives", Some(0)), ("mean_fallbacks", Some(0))],
+        &[
+            ("step_doubling", Value::Bool(false)),
+            ("n_second_derivatives", Value::Int(0)),
+            ("mean_fallbacks", Value::Int(0)),
+        ],
     )?;
-    // the template holds 0 here; the field is a bool
-    extra.set_item(intern!(py, "step_doubling"), step_doubling)?;
+    if step_doubling {
+        extra.set_item(intern!(py, "step_doubling"), true)?;
+    }
     if sol.counters.second_derivatives > 0 {
         extra.set_item(intern!(py, "n_second_derivatives"), sol.counters.second_derivatives)?;
     }
@@ -111,6 +137,14 @@ fn result_dict<'py>(py: Python<'py>, sol: &Solution, step_doubling: bool) -> PyR
     }
     d.set_item(intern!(py, "extra"), extra)?;
     Ok(d)
+}
+
+/// A copy of the initial state, made with the GIL held (so nothing else can
+/// write the array meanwhile), without the numpy crate's borrow tracking
+/// of a `PyReadonlyArray`: on a short run that costs more than the copy.
+fn state_copy(y0: &Bound<'_, PyArray1<f64>>) -> Vec<f64> {
+    // a strided array (y0[::2]) has no slice; its view is copied instead
+    y0.to_vec().unwrap_or_else(|_| y0.to_owned_array().to_vec())
 }
 
 /// The interrupt poll for built-in systems: re-acquires the GIL to check signals.
@@ -136,7 +170,7 @@ pub fn solve_fixed<'py>(
     fun: &Bound<'py, PyAny>,
     t0: f64,
     t1: f64,
-    y0: PyReadonlyArray1<'py, f64>,
+    y0: &Bound<'py, PyArray1<f64>>,
     h: f64,
     t_eval: Option<PyReadonlyArray1<'py, f64>>,
     args: Option<Bound<'py, PyTuple>>,
@@ -146,7 +180,7 @@ pub fn solve_fixed<'py>(
     dfdt: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(py, || {
-        let y0 = y0.as_array().to_vec();
+        let y0 = state_copy(y0);
         let output = match &t_eval {
             Some(ts) => Output::At(ts.as_array().to_vec()),
             None => Output::EveryStep,
@@ -160,14 +194,15 @@ pub fn solve_fixed<'py>(
             let sol = py
                 .detach(|| integrate_fixed(&tab, &mut sys, (t0, t1), &y0, &opts, &mut || poll_signals(&mut interrupt)))
                 .map_err(|e| to_py(py, e))?;
-            return finish(py, sol.status, result_dict(py, &sol, false)?, interrupt, &sol);
+            // fixed steps: every step is accepted
+            return finish(py, sol.status, result_dict(py, &sol, sol.nsteps, false)?, interrupt, &sol);
         }
         let mut sys = PyCallable::new(py, fun, args, y0.len());
         sys.derivatives = Derivatives { jac, jvp, dfdt };
         let mut keep_going = || py.check_signals().is_ok();
         let sol = integrate_fixed(&tab, &mut sys, (t0, t1), &y0, &opts, &mut keep_going).map_err(|e| to_py(py, e))?;
         let pending = pending_error(py, &sol, sys.error.take());
-        finish(py, sol.status, result_dict(py, &sol, false)?, pending, &sol)
+        finish(py, sol.status, result_dict(py, &sol, sol.nsteps, false)?, pending, &sol)
     })
 }
 
@@ -373,6 +408,8 @@ type LinearEventSpec = (Vec<f64>, f64, u64, f64);
 /// Integrate adaptively. `controller` is (safety, beta, fac_min, fac_max);
 /// `estimator` is "auto", "doubling" or "doubling-extrapolate"; `events` a
 /// list of callables with `terminal` (int) and `direction` given alongside.
+/// The result's `t_events` and `y_events` are lists when `events` or
+/// `linear_events` is given (even empty), None otherwise.
 #[pyfunction]
 #[pyo3(signature = (method, fun, t0, t1, y0, rtol, atol, controller, estimator = "auto", first_step = None,
                     max_step = f64::INFINITY, min_step = 0.0, max_steps = 1_000_000, t_eval = None,
@@ -385,7 +422,7 @@ pub fn solve_adaptive<'py>(
     fun: &Bound<'py, PyAny>,
     t0: f64,
     t1: f64,
-    y0: PyReadonlyArray1<'py, f64>,
+    y0: &Bound<'py, PyArray1<f64>>,
     rtol: f64,
     atol: &Bound<'py, PyAny>,
     controller: (f64, f64, f64, f64),
@@ -407,7 +444,8 @@ pub fn solve_adaptive<'py>(
     dfdt: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(py, || {
-        let y0 = y0.as_array().to_vec();
+        let y0 = state_copy(y0);
+        let has_events = events.is_some() || linear_events.is_some();
         let native = LinearEvents(
             linear_events
                 .unwrap_or_default()
@@ -466,9 +504,9 @@ pub fn solve_adaptive<'py>(
                 // the whole run in Rust, the GIL released
                 let mut interrupt: Option<PyErr> = None;
                 let r = py.detach(|| {
-                    integrate_adaptive(&tab, &mut sys, (t0, t1), &y0, &opts, &mut native, &mut || {
+                    with_concrete_system!(&mut sys, s => integrate_adaptive(&tab, s, (t0, t1), &y0, &opts, &mut native, &mut || {
                         poll_signals(&mut interrupt)
-                    })
+                    }))
                 });
                 (r, interrupt)
             }
@@ -493,26 +531,34 @@ pub fn solve_adaptive<'py>(
             Ok(out) => out,
             Err(e) => return Err(fun_error.unwrap_or_else(|| to_py(py, e))),
         };
-        let d = adaptive_dict(py, &out, t0)?;
+        let d = adaptive_dict(py, &out, t0, has_events)?;
         let pending = pending_error(py, &out.sol, fun_error);
         finish(py, out.sol.status, d, pending, &out.sol)
     })
 }
 
-fn adaptive_dict<'py>(py: Python<'py>, out: &AdaptiveSolution, t0: f64) -> PyResult<Bound<'py, PyDict>> {
-    let d = result_dict(py, &out.sol, out.step_doubling)?;
-    d.set_item(intern!(py, "naccept"), out.naccept)?;
+/// The result of an adaptive run; `t_events` and `y_events` stay None (as
+/// SciPy leaves them) unless events were given.
+fn adaptive_dict<'py>(
+    py: Python<'py>,
+    out: &AdaptiveSolution,
+    t0: f64,
+    has_events: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = result_dict(py, &out.sol, out.naccept, out.step_doubling)?;
     d.set_item(intern!(py, "nreject"), out.nreject)?;
-    let n = out.sol.n;
-    let t_events = PyList::empty(py);
-    let y_events = PyList::empty(py);
-    for (ts, ys) in out.t_events.iter().zip(&out.y_events) {
-        t_events.append(PyArray1::from_slice(py, ts))?;
-        let arr = states(py, n, ys);
-        y_events.append(arr.call_method0("transpose")?.call_method0("copy")?)?;
+    if has_events {
+        let n = out.sol.n;
+        let t_events = PyList::empty(py);
+        let y_events = PyList::empty(py);
+        for (ts, ys) in out.t_events.iter().zip(&out.y_events) {
+            t_events.append(PyArray1::from_slice(py, ts))?;
+            let arr = states(py, n, ys);
+            y_events.append(arr.call_method0("transpose")?.call_method0("copy")?)?;
+        }
+        d.set_item(intern!(py, "t_events"), t_events)?;
+        d.set_item(intern!(py, "y_events"), y_events)?;
     }
-    d.set_item(intern!(py, "t_events"), t_events)?;
-    d.set_item(intern!(py, "y_events"), y_events)?;
     if let Some(seg) = &out.dense {
         let t_end = out.sol.t_stop;
         let (lo, hi) = if t_end >= t0 { (t0, t_end) } else { (t_end, t0) };

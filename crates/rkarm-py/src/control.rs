@@ -260,10 +260,18 @@ pub fn simulate_batch<'py>(
         let progress: Option<Py<PyAny>> = progress.map(Bound::unbind);
         let result = py.detach(|| {
             std::thread::scope(|s| {
-                let worker =
-                    s.spawn(|| rkarm_core::control::simulate_batch(&scheme, &systems, &u0s, &opts, &abort, &done));
-                while !worker.is_finished() {
-                    std::thread::sleep(std::time::Duration::from_millis(50));
+                // the worker says when it is done, so a short batch returns at once (not at the next poll)
+                let (finished, wait) = std::sync::mpsc::channel::<()>();
+                let (scheme, systems, u0s, opts, abort_flag, done_count) =
+                    (&scheme, &systems, &u0s, &opts, &abort, &done);
+                let worker = s.spawn(move || {
+                    let out = rkarm_core::control::simulate_batch(scheme, systems, u0s, opts, abort_flag, done_count);
+                    let _ = finished.send(());
+                    out
+                });
+                while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) =
+                    wait.recv_timeout(std::time::Duration::from_millis(50))
+                {
                     Python::attach(|py| {
                         if interrupt.is_none() {
                             if let Err(e) = py.check_signals() {

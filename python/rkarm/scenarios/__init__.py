@@ -295,15 +295,20 @@ class _ScenarioFile:
     def with_overrides(self: _S, overrides: dict[str, Any]) -> _S:
         """A copy with dotted keys replaced, e.g. ``{"controller.kp": [40, 40, 40], "simulation.h": 0.001}``;
         the result is validated like a file (an unknown key or a wrong form raises ScenarioError)."""
-        data = copy.deepcopy(self.data)
+        # Copy only the tables on the overridden paths: scenarios are never changed in place, so the
+        # copy shares the rest (a batch of thousands of runs pays for its overrides, not for deep copies).
+        data = dict(self.data)
         for dotted, value in overrides.items():
             parts = dotted.split(".")
             node = data
             for p in parts[:-1]:
-                node = node.setdefault(p, {})
-                if not isinstance(node, dict):
+                child = node.get(p, {})
+                if not isinstance(child, dict):
                     raise ScenarioError(f"override '{dotted}': '{p}' is not a table")
-            node[parts[-1]] = value
+                child = dict(child)
+                node[p] = child
+                node = child
+            node[parts[-1]] = copy.deepcopy(value)
             if parts == ["simulation", "h"]:
                 data["simulation"].pop("rtol", None)
                 data["simulation"].pop("atol", None)

@@ -420,13 +420,19 @@ fn all_within<const N: usize>(v: &[Lanes<N>], bound: f64) -> bool {
 #[inline(always)]
 fn combine<const N: usize>(out: &mut [Lanes<N>], y: &[Lanes<N>], h: f64, w: &[f64], k: &[Lanes<N>]) {
     let dim = y.len();
-    out.copy_from_slice(y);
+    let mut started = false;
     for (j, &wj) in w.iter().enumerate() {
         if wj != 0.0 {
             let hw = h * wj;
-            for (o, kj) in out.iter_mut().zip(&k[j * dim..(j + 1) * dim]) {
-                *o += *kj * hw;
+            let kj = &k[j * dim..(j + 1) * dim];
+            // the first term writes y + hw k_j (no copy of y first): the same additions
+            for ((o, yi), kji) in out.iter_mut().zip(y).zip(kj) {
+                *o = if started { *o } else { *yi } + *kji * hw;
             }
+            started = true;
         }
+    }
+    if !started {
+        out.copy_from_slice(y);
     }
 }

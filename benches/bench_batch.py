@@ -118,8 +118,8 @@ def main() -> None:
     overrides = {"controller.kp": kp.tolist(), "controller.kd": kd.tolist()}
     h2, t2 = sc2.h or 1e-3, sc2.t_span[1]
     print(f"1. {len(grid)} gain sets, 2-link computed torque, {t2:g} s at h = {h2:g} (RK4)")
-    one, r1 = timed(lambda: rkarm.simulate_batch(sc2, overrides, threads=1))
-    two, r2 = timed(lambda: rkarm.simulate_batch(sc2, overrides, threads=2))
+    one, r1 = timed(lambda: rkarm.simulate_batch(sc2, overrides, threads=1), repeats=5)
+    two, r2 = timed(lambda: rkarm.simulate_batch(sc2, overrides, threads=2), repeats=5)
     np.testing.assert_array_equal(r1.final_theta, r2.final_theta)  # type: ignore[attr-defined]
     numpy_time, final = timed(lambda: numpy_two_link_ct(kp, kd, sc2, h2, t2))
     diff = float(np.max(np.abs(np.asarray(final) - r1.final_theta)))  # type: ignore[attr-defined]

@@ -60,7 +60,7 @@ def _gains(name: str, value: ArrayLike | None, n: int) -> NDArray[np.float64]:
         a = np.full(n, float(a))
     if a.shape != (n,):
         raise ShapeError(f"{name}: expected {n} entries (one per joint) or one number, got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
+    if not np.isfinite(a).all():  # the method, not np.all: a batch builds thousands of these
         raise InvalidArgumentError(f"{name}: entries must be finite, got {a.tolist()}")
     return a
 

@@ -182,7 +182,10 @@ def _validate_reduced(where: str, data: dict[str, Any]) -> None:
     _validate_simulation(where, data["simulation"])
 
 
-def _validate(where: str, data: dict[str, Any]) -> None:
+def _validate(where: str, data: dict[str, Any], changed: set[str] | None = None) -> None:
+    """Raise ScenarioError unless ``data`` is a valid scenario. With ``changed``, the tables of a
+    validated scenario that were overridden: the others keep their checked forms, so only these
+    tables are checked key by key (the cross-table checks always run)."""
     kind = data.get("kind", "chain")
     if kind == "reduced-arm":
         _validate_reduced(where, data)
@@ -192,9 +195,9 @@ def _validate(where: str, data: dict[str, Any]) -> None:
     data = {k: v for k, v in data.items() if k != "kind"}
     _check_table(where, "", data)
     for table in ("arm", "controller", "target", "initial", "simulation", "outputs"):
-        if table in data:
+        if table in data and (changed is None or table in changed):
             _check_table(where, table, data[table])
-    if "model" in data["controller"]:
+    if "model" in data["controller"] and (changed is None or "controller" in changed):
         _check_table(where, "controller.model", data["controller"]["model"])
     n = len(data["arm"]["masses"])
     vectors = [("arm.lengths", data["arm"]["lengths"]), ("target.theta", data["target"]["theta"])]
@@ -217,7 +220,8 @@ def _validate(where: str, data: dict[str, Any]) -> None:
             raise ScenarioError(f"{where}: key 'controller.{key}' does not belong to the law {law!r}")
     if law == "pd-gravity" and "ki" in data["controller"]:
         raise ScenarioError(f"{where}: key 'controller.ki': the law 'pd-gravity' has no integral gain")
-    _validate_simulation(where, data["simulation"])
+    if changed is None or "simulation" in changed:
+        _validate_simulation(where, data["simulation"])
     target = data["target"]
     if "path" in target:
         if target["path"] != "quintic":
@@ -315,7 +319,7 @@ class _ScenarioFile:
             if parts[:1] == ["simulation"] and parts[-1] in ("rtol", "atol"):
                 data["simulation"].pop("h", None)
         where = f"{self.path or self.name} (with overrides)"
-        _validate(where, data)
+        _validate(where, data, changed={dotted.split(".")[0] for dotted in overrides})
         return type(self)(data, self.path)
 
 

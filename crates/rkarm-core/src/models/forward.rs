@@ -25,7 +25,9 @@
 //! ```
 //!
 //! so an inward pass builds (P_k, p_k) and an outward pass yields theta''_k and
-//! a_k. The pivot l_k^2 e.P e >= l_k^2 m_k > 0.
+//! a_k. The pivot l_k^2 e.P e >= l_k^2 m_k > 0. For the outermost link
+//! P_n = m_n I, so e.P e = m_n and Phi_n = m_n u_n u_n^T exactly (|e| = 1): the
+//! recursion starts there without a division.
 
 use super::chain::{check_len, PlanarChain};
 use super::{Real, Scalar};
@@ -152,33 +154,58 @@ impl PlanarChain {
     }
 
     /// Inward pass: P_k into `ws.inertia[k]`, p_k into `ws.vec2[k]`, the
-    /// reciprocal pivot into `ws.inv_pivot[k]`.
+    /// reciprocal pivot into `ws.inv_pivot[k]`. (Written with mul_add, which
+    /// fuses only in Lanes: the same numbers as the formulas for f64.)
     #[inline(always)]
     fn articulated_inward<T: Real>(&self, dtheta: &[T], tau: &[T], ws: &mut ChainWorkspace<T>) {
         let z = T::splat(0.0);
-        let (mut phi, mut beta) = ([z; 3], [z; 2]);
-        for k in (0..self.n()).rev() {
-            let (m, l) = (self.masses()[k], self.lengths()[k]);
+        let n = self.n();
+        // the outermost link: P = m I, so e . P e = m exactly and P e / (e . P e) = e;
+        // Phi = m (I - e e^T) = m u u^T with u = (c, s): no division, and Phi e = 0 exactly
+        let (k, m) = (n - 1, self.masses()[n - 1]);
+        let [c, s] = ws.trig[k];
+        let (pm, pv) = ([z + m, z, z + m], [z, z + self.g() * m]);
+        (ws.inertia[k], ws.vec2[k]) = (pm, pv);
+        let inv_l = self.inv_lengths()[k];
+        ws.inv_pivot[k] = T::splat(inv_l * inv_l / m);
+        let mut phi = [c * c * m, c * s * m, s * s * m];
+        let mut beta = self.inward_bias(k, &phi, (-s, c), pv, dtheta[k], tau[k], [c, s]);
+        for k in (0..n - 1).rev() {
+            let m = self.masses()[k];
             let [c, s] = ws.trig[k];
             let pm = [phi[0] + m, phi[1], phi[2] + m];
             let pv = [beta[0], beta[1] + self.g() * m];
-            ws.inertia[k] = pm;
-            ws.vec2[k] = pv;
-            // written with mul_add, which fuses only in Lanes (Real::mul_add): the same numbers for f64
+            (ws.inertia[k], ws.vec2[k]) = (pm, pv);
             let pe = [pm[1].mul_add(c, -(pm[0] * s)), pm[2].mul_add(c, -(pm[1] * s))];
             let inv_epe = pe[1].mul_add(c, -(pe[0] * s)).recip();
             let inv_l = self.inv_lengths()[k];
             ws.inv_pivot[k] = inv_epe * (inv_l * inv_l);
             let (pe0, pe1) = (pe[0] * inv_epe, pe[1] * inv_epe);
             phi = [(-pe[0]).mul_add(pe0, pm[0]), (-pe[0]).mul_add(pe1, pm[1]), (-pe[1]).mul_add(pe1, pm[2])];
-            let w2l = dtheta[k] * dtheta[k] * (-l);
-            let kappa = [c * w2l, s * w2l];
-            let r = tau[k].mul_add(T::splat(inv_l), -pv[1].mul_add(c, -(pv[0] * s)));
-            beta = [
-                pe0.mul_add(r, phi[0].mul_add(kappa[0], phi[1] * kappa[1]) + pv[0]),
-                pe1.mul_add(r, phi[1].mul_add(kappa[0], phi[2] * kappa[1]) + pv[1]),
-            ];
+            beta = self.inward_bias(k, &phi, (pe0, pe1), pv, dtheta[k], tau[k], [c, s]);
         }
+    }
+
+    /// beta_k = Phi_k kappa_k + p_k + (P_k e_k / e.P e) (tau_k / l_k - e_k . p_k).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn inward_bias<T: Real>(
+        &self,
+        k: usize,
+        phi: &[T; 3],
+        (pe0, pe1): (T, T),
+        pv: [T; 2],
+        dtheta: T,
+        tau: T,
+        [c, s]: [T; 2],
+    ) -> [T; 2] {
+        let w2l = dtheta * dtheta * (-self.lengths()[k]);
+        let kappa = [c * w2l, s * w2l];
+        let r = tau.mul_add(T::splat(self.inv_lengths()[k]), -pv[1].mul_add(c, -(pv[0] * s)));
+        [
+            pe0.mul_add(r, phi[0].mul_add(kappa[0], phi[1] * kappa[1]) + pv[0]),
+            pe1.mul_add(r, phi[1].mul_add(kappa[0], phi[2] * kappa[1]) + pv[1]),
+        ]
     }
 
     /// Outward pass: theta''_k and the joint accelerations a_k.

@@ -39,26 +39,33 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// ran the 2-link batch fastest of 8, 16, 24, 32, 40 and 48 (46 ns per run
 /// and step against 51 for 16 and 50 for 32; `examples/batch_timing.rs`);
 /// with AVX2 alone, 12 ran at 73 ns against 78 for 8 and 71-76 for 16.
-const AVX512_PACK: usize = 24;
-const AVX2_PACK: usize = 12;
+pub(crate) const AVX512_PACK: usize = 24;
+pub(crate) const AVX2_PACK: usize = 12;
 
 /// How many runs this processor steps together (0: packs are not used).
 pub(crate) fn lane_width() -> usize {
+    [AVX512_PACK, AVX2_PACK].into_iter().find(|&w| supported(w)).unwrap_or(0)
+}
+
+/// Whether this processor runs packs of `width` (the instructions its kernel is compiled for).
+pub(crate) fn supported(width: usize) -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("fma") {
-            let avx512 = std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("avx512dq")
-                && std::arch::is_x86_feature_detected!("avx512vl");
-            if avx512 {
-                return AVX512_PACK;
-            }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                return AVX2_PACK;
-            }
+        let fma = std::arch::is_x86_feature_detected!("fma");
+        let avx512 = std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512dq")
+            && std::arch::is_x86_feature_detected!("avx512vl");
+        match width {
+            AVX512_PACK => fma && avx512,
+            AVX2_PACK => fma && std::arch::is_x86_feature_detected!("avx2"),
+            _ => false,
         }
     }
-    0
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = width;
+        false
+    }
 }
 
 /// What every pack of a batch shares: the tableau, the grid, the record picks.
@@ -111,39 +118,41 @@ pub(crate) fn run_pack(
     u0: &[Vec<f64>],
     abort: &AtomicBool,
 ) -> Option<Vec<BatchRun>> {
-    let width = lane_width();
-    let runs = loops.len();
-    if runs == 0 || runs > width || u0.len() != runs {
-        return None;
-    }
-    let (mut loops, mut u0) = (loops.to_vec(), u0.to_vec());
-    loops.resize(width, loops[runs - 1].clone());
-    u0.resize(width, u0[runs - 1].clone());
-    let mut done = run_full_pack(plan, &loops, &u0, abort)?;
-    done.truncate(runs);
-    Some(done)
+    run_pack_at(lane_width(), plan, loops, u0, abort)
 }
 
-fn run_full_pack(
+/// [`run_pack`] with packs of `width` (None unless [`supported`]); the
+/// tests run every width the processor has.
+pub(crate) fn run_pack_at(
+    width: usize,
     plan: &PackPlan<'_>,
     loops: &[ClosedLoop],
     u0: &[Vec<f64>],
     abort: &AtomicBool,
 ) -> Option<Vec<BatchRun>> {
+    let runs = loops.len();
+    if !supported(width) || runs == 0 || runs > width || u0.len() != runs {
+        return None;
+    }
+    let (mut loops, mut u0) = (loops.to_vec(), u0.to_vec());
+    loops.resize(width, loops[runs - 1].clone());
+    u0.resize(width, u0[runs - 1].clone());
     #[cfg(target_arch = "x86_64")]
     {
-        let width = lane_width();
-        if loops.len() == AVX512_PACK && width == AVX512_PACK {
-            // SAFETY: lane_width() found AVX-512F/DQ/VL and FMA
-            return unsafe { run_pack_avx512(plan, loops, u0, abort) };
-        }
-        if loops.len() == AVX2_PACK && width == AVX2_PACK {
-            // SAFETY: lane_width() found AVX2 and FMA
-            return unsafe { run_pack_avx2(plan, loops, u0, abort) };
-        }
+        let mut done = match width {
+            // SAFETY: supported(width) found AVX-512F/DQ/VL and FMA
+            AVX512_PACK => unsafe { run_pack_avx512(plan, &loops, &u0, abort) },
+            // SAFETY: supported(width) found AVX2 and FMA
+            _ => unsafe { run_pack_avx2(plan, &loops, &u0, abort) },
+        }?;
+        done.truncate(runs);
+        Some(done)
     }
-    let _ = (plan, loops, u0, abort);
-    None
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = (plan, abort);
+        None
+    }
 }
 
 #[cfg(target_arch = "x86_64")]

@@ -219,12 +219,18 @@ fn packs_equal_their_runs_one_by_one_for_every_law() {
             let ts = [0.0, 0.5, 0.5, 1.5];
             let opts = BatchOptions { span: (0.0, 1.5), stepping: &stepping, t_eval: Some(&ts), threads: 1 };
             let abort = AtomicBool::new(false);
-            if width > 0 && !limited {
-                let plan = lanes::PackPlan::new(&scheme, &opts).expect("a fixed-step tableau packs");
-                assert!(lanes::run_pack(&plan, &loops, &u0s, &abort).is_some(), "kind {kind} did not pack");
+            let plan = lanes::PackPlan::new(&scheme, &opts).expect("a fixed-step tableau packs");
+            let mut results = vec![simulate_batch(&scheme, &loops, &u0s, &opts, &abort, &AtomicUsize::new(0)).unwrap()];
+            // every pack width this processor has (AVX-512's and AVX2's kernels on an AVX-512 machine)
+            for w in [lanes::AVX512_PACK, lanes::AVX2_PACK].into_iter().filter(|&w| lanes::supported(w)) {
+                let runs = runs.min(w);
+                let packed = lanes::run_pack_at(w, &plan, &loops[..runs], &u0s[..runs], &abort);
+                if !(kind == 0 && limited) {
+                    // (the paper's PID with limits on some runs only mixes the fast path with the general one)
+                    results.push(packed.unwrap_or_else(|| panic!("law {kind}, limited {limited}: no pack of {w}")));
+                }
             }
-            let batch = simulate_batch(&scheme, &loops, &u0s, &opts, &abort, &AtomicUsize::new(0)).unwrap();
-            for (r, (sys, run)) in loops.iter().zip(&batch).enumerate() {
+            for (r, (sys, run)) in results.iter().flat_map(|b| loops.iter().zip(b)).enumerate() {
                 let mut one = sys.clone();
                 let every = simulate(&scheme, &mut one, (0.0, 1.5), &u0(), &stepping, None, &mut || true).unwrap();
                 let what = format!("law {kind}, limited {limited}, run {r}");
@@ -278,4 +284,24 @@ fn a_pack_with_a_diverging_run_falls_back_to_one_by_one() {
         let every = simulate(&rk4(), &mut one, (0.0, 30.0), &u0(), &stepping, None, &mut || true).unwrap();
         assert_eq!((&run.u_end, run.t_stop, &run.message), (&every.u_end, every.t_stop, &every.message));
     }
+}
+
+/// The portable code (a processor without FMA: software mul_add, no AVX2
+/// twins) gives the same bits as the twins compiled for AVX2 and FMA.
+#[test]
+fn the_portable_path_gives_the_bits_of_the_fma_twins() {
+    let run_on = |portable: bool| {
+        crate::models::lanes::PORTABLE_ONLY.with(|p| p.set(portable));
+        let law = Law::ComputedTorque { kp: vec![80.0; 3], kd: vec![20.0; 3], ki: vec![1.0; 3] };
+        let mut c = Controller::new(law, Reference::SetPoint(vec![HALF_PI, 0.2, 0.0]));
+        c.torque_limit = Some(vec![60.0, 30.0, 10.0]);
+        let tr = run(c, &u0(), 1.0, 0.01);
+        crate::models::lanes::PORTABLE_ONLY.with(|p| p.set(false));
+        tr
+    };
+    let (portable, twins) = (run_on(true), run_on(false));
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&portable.u), bits(&twins.u));
+    assert_eq!(bits(&portable.tau), bits(&twins.tau));
+    assert_eq!(bits(&portable.ddtheta), bits(&twins.ddtheta));
 }

@@ -228,6 +228,10 @@ pub fn as_f64_pairs_mut(x: &mut [[Lanes<1>; 2]]) -> &mut [[f64; 2]] {
 /// code computes `mul_add` in software: slower, the same bits.
 #[inline(always)]
 pub fn has_fma() -> bool {
+    #[cfg(test)]
+    if PORTABLE_ONLY.with(std::cell::Cell::get) {
+        return false;
+    }
     #[cfg(target_arch = "x86_64")]
     {
         std::arch::is_x86_feature_detected!("fma") && std::arch::is_x86_feature_detected!("avx2")
@@ -236,6 +240,12 @@ pub fn has_fma() -> bool {
     {
         false
     }
+}
+
+#[cfg(test)]
+thread_local! {
+    /// Tests set this to run the portable code on this thread (as on a processor without FMA).
+    pub(crate) static PORTABLE_ONLY: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
 }
 
 #[cfg(test)]

@@ -115,8 +115,8 @@ pub fn sin_cos_lanes<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
 pub fn load_cos_sin(x: &[f64], out: &mut [[f64; 2]]) {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("fma") && std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor has AVX2 and FMA (checked just above)
+        if super::lanes::has_fma() {
+            // SAFETY: the processor has AVX2 and FMA (has_fma checked them)
             return unsafe { load_cos_sin_avx2(x, out) };
         }
     }

@@ -24,10 +24,14 @@
 //! recursion or O(n^3) Cholesky of M) and the reusable workspace; [`joints`]
 //! absolute <-> relative angles, rates and torques; [`linearize`] exact
 //! Jacobian-vector products and Jacobians of the state derivative by dual
-//! numbers; [`arm`] the free arm as an [`OdeSystem`](crate::system::OdeSystem).
+//! numbers; [`arm`] the free arm as an [`OdeSystem`](crate::system::OdeSystem);
+//! [`lanes`] the arithmetic the closed loop shares between one run and a pack
+//! of runs in SIMD lanes; [`trig`] a vectorised sin/cos.
 //!
 //! Every dynamics routine is generic over [`Scalar`] (`f64`, or a dual number
-//! of `num-dual` for exact derivatives); the model parameters stay `f64`.
+//! of `num-dual` for exact derivatives); the model parameters stay `f64`. The
+//! O(n) recursions are generic over the smaller [`Real`], which [`Lanes`]
+//! implements as well.
 //!
 //! ```
 //! use rkarm_core::models::{Algorithm, ChainWorkspace, PlanarChain};

@@ -5,7 +5,7 @@
 //! theta' = theta', theta'' = M^-1 (tau - c - G) of the plant with tau from
 //! the controller (or the torque held by a sampled controller).
 //!
-//! The arithmetic of one evaluation lives in [`LoopCore`], generic over
+//! The arithmetic of one evaluation lives in `LoopCore`, generic over
 //! [`Real`]: [`Lanes<1>`] here, `Lanes<N>` for a pack of N runs in
 //! [`super::lanes`], so that a pack's lanes compute what the runs compute
 //! alone, fused multiply-adds included (each hot method has a twin compiled

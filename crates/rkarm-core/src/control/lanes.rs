@@ -3,7 +3,7 @@
 //! A batch of gain sets or initial states is many runs of one arm under one
 //! kind of law with one fixed-step method. Such runs share every branch, so
 //! N of them step together: each number of a run becomes a [`Lanes<N>`]
-//! and the closed loop's arithmetic ([`LoopCore`], the same code the single
+//! and the closed loop's arithmetic (`LoopCore`, the same code the single
 //! run uses) works on N runs per instruction. Each lane computes exactly what
 //! its run computes alone (the same IEEE operations in the same order, the
 //! same vectorised sin/cos), so a batch equals its runs one by one, bit for

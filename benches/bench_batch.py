@@ -43,15 +43,14 @@ def chain_terms(theta: np.ndarray, dtheta: np.ndarray, m: np.ndarray, l: np.ndar
     return M, c, G
 
 
-def numpy_two_link_ct(kp: np.ndarray, kd: np.ndarray, sc: rkarm.Scenario, h: float, t1: float) -> np.ndarray:
-    """Computed torque on the nominal model along the scenario's quintic, all runs at once: RK4 over the
-    batch, state [x, theta, theta'] as in rkarm. Returns the final theta (B, 2)."""
+def two_link_ct_rhs(kp: np.ndarray, kd: np.ndarray, sc: rkarm.Scenario):  # type: ignore[no-untyped-def]
+    """Computed torque on the nominal model along the scenario's quintic, in numpy for B runs at once
+    (gains (B, 2)): f(t, u) with u of shape (B, 6) = [x, theta, theta'] as in rkarm."""
     chain = sc.chain
     m, lengths, g = chain.masses, chain.lengths, chain.g
     target = np.array(sc.controller.target)
     start = np.array(sc.theta0)
     duration = sc.controller.path.duration  # type: ignore[union-attr]
-    B = kp.shape[0]
 
     def reference(t: float):
         u = min(max(t / duration, 0.0), 1.0)
@@ -71,6 +70,14 @@ def numpy_two_link_ct(kp: np.ndarray, kd: np.ndarray, sc: rkarm.Scenario, h: flo
         acc = np.linalg.solve(M, (tau - c - G)[:, :, None])[:, :, 0]
         return np.concatenate([q - th, dth, acc], axis=1)
 
+    return rhs
+
+
+def numpy_two_link_ct(kp: np.ndarray, kd: np.ndarray, sc: rkarm.Scenario, h: float, t1: float) -> np.ndarray:
+    """RK4 over the whole batch with :func:`two_link_ct_rhs`. Returns the final theta (B, 2)."""
+    rhs = two_link_ct_rhs(kp, kd, sc)
+    B = kp.shape[0]
+    start = np.array(sc.theta0)
     u = np.zeros((B, 6))
     u[:, 2:4] = start
     steps = round(t1 / h)
@@ -85,13 +92,17 @@ def numpy_two_link_ct(kp: np.ndarray, kd: np.ndarray, sc: rkarm.Scenario, h: flo
 
 
 def scipy_loop_two_link(kp: np.ndarray, kd: np.ndarray, sc: rkarm.Scenario, h: float, t1: float) -> float:
-    """Seconds for these runs, one solve_ivp each (RK45 held at step h), numpy right-hand side."""
+    """Seconds for these runs, one solve_ivp each (RK45 held at step h), with the numpy right-hand side of
+    :func:`two_link_ct_rhs` for one run (what a SciPy user writes; no rkarm code in the loop)."""
     start = time.perf_counter()
     for i in range(kp.shape[0]):
-        sysm = sc.with_overrides({"controller.kp": kp[i].tolist(), "controller.kd": kd[i].tolist()})
-        closed = sysm.controller.system(sysm.chain, sysm.theta0)
-        y0 = np.concatenate([[0.0, 0.0], sysm.theta0, [0.0, 0.0]])
-        solve_ivp(closed, (0, t1), y0, method="RK45", first_step=h, max_step=h, rtol=1e10, atol=1e10)
+        batched = two_link_ct_rhs(kp[i : i + 1], kd[i : i + 1], sc)
+
+        def rhs(t: float, y: np.ndarray, f=batched) -> np.ndarray:  # type: ignore[no-untyped-def]
+            return f(t, y[None, :])[0]
+
+        y0 = np.concatenate([[0.0, 0.0], sc.theta0, [0.0, 0.0]])
+        solve_ivp(rhs, (0, t1), y0, method="RK45", first_step=h, max_step=h, rtol=1e10, atol=1e10)
     return time.perf_counter() - start
 
 
@@ -128,24 +139,29 @@ def main() -> None:
     rows = [
         ("rkarm simulate_batch, 1 thread", one),
         ("rkarm simulate_batch, 2 threads", two),
-        ("numpy vectorised over the batch (RK4)", numpy_time),
+        ("numpy vectorised over the batch (RK4, one run)", numpy_time),
         (f"SciPy solve_ivp loop (RK45 at h; {few} runs, scaled)", scipy_time),
     ]
     for label, sec in rows:
         print(f"  {label:52s} {sec:9.3f} s   {sec / two:7.1f}x rkarm on 2 threads")
     print(f"  numpy and rkarm final angles agree to {diff:.1e}")
     eff = one / (2 * two)
-    print(f"  target: < 0.2 s on 2 threads: {two:.3f} s -> {'met' if two < 0.2 else 'NOT met'}")
-    verdict = "met" if eff >= 0.85 else "NOT met"
-    print(f"  parallel efficiency on 2 threads: {100 * eff:.0f} % -> {verdict} (target 85 %)")
+    if args.quick:
+        print(f"  parallel efficiency on 2 threads: {100 * eff:.0f} % (--quick: the targets are for 1000 runs)")
+    else:
+        print(f"  target: < 0.2 s on 2 threads: {two:.3f} s -> {'met' if two < 0.2 else 'NOT met'}")
+        verdict = "met" if eff >= 0.85 else "NOT met"
+        print(f"  parallel efficiency on 2 threads: {100 * eff:.0f} % -> {verdict} (target 85 %)")
 
     sc6 = rkarm.load_scenario("baccouch2024-6.6")
     runs = 200 if args.quick else args.runs6
     kps = np.linspace(20, 60, runs)
     ov6 = {"controller.kp": [[k] * 6 for k in kps]}
     print(f"\n2. {runs} runs of the 6-link example (30 s, h = 0.01, RK4), Kp swept")
-    one6, _ = timed(lambda: rkarm.simulate_batch(sc6, ov6, threads=1))
+    # best of 2 each, in alternating order, so that neither thread count gets the cold first run alone
     two6, _ = timed(lambda: rkarm.simulate_batch(sc6, ov6, threads=2))
+    one6, _ = timed(lambda: rkarm.simulate_batch(sc6, ov6, threads=1), repeats=2)
+    two6 = min(two6, timed(lambda: rkarm.simulate_batch(sc6, ov6, threads=2))[0])
     print(f"  rkarm 1 thread {one6:.2f} s, 2 threads {two6:.2f} s: efficiency {100 * one6 / (2 * two6):.0f} %")
     print(f"  per run {1e3 * two6 / runs:.2f} ms on 2 threads ({1e6 * two6 / runs / 3000:.2f} us per step)")
 

@@ -13,7 +13,8 @@ import rkarm
 from rkarm.errors import Interrupted, InvalidArgumentError
 
 BASE = rkarm.load_scenario("baccouch2024-6.1").with_overrides({"simulation.t_span": [0.0, 5.0]})
-# 17 runs: a full pack of runs in SIMD lanes (8 or 16 wide) and runs one by one
+# 17 runs: one pack of runs in SIMD lanes (24 wide with AVX-512, 12 with AVX2), padded or followed by runs
+# one by one; tests in the Rust core (control::tests) check that the packs are really formed
 GAINS = [[k, k, k] for k in np.linspace(15.0, 90.0, 17)]
 
 

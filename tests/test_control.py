@@ -23,7 +23,11 @@ NAMES = [n for n in rkarm.scenarios.names() if n.startswith("baccouch2024-")]
 
 
 def test_the_papers_six_examples_ship() -> None:
+    from reference import paper_pid
+
     assert NAMES == [f"baccouch2024-6.{k}" for k in range(1, 7)]
+    # the reference script that prints docs/baccouch2024-examples.md's figures finds the same six files
+    assert [paper_pid.load(p)["name"] for p in paper_pid.example_files()] == NAMES
     assert [rkarm.load_scenario(n).chain.n for n in NAMES] == [3, 3, 3, 4, 5, 6]
 
 

@@ -211,10 +211,10 @@ def simulate_batch(
         raise InvalidArgumentError("overrides: give at least one run")
     scenarios = [base.with_overrides(o) for o in runs]
     first = scenarios[0]
-    n = first.chain.n
-    if any(sc.chain.n != n or sc.t_span != first.t_span for sc in scenarios):
+    n = first.n
+    if any(sc.n != n or sc.t_span != first.t_span for sc in scenarios):
         raise InvalidArgumentError("overrides: every run of a batch needs the same number of links and time span")
-    m = method if isinstance(method, Method) else find_method(method or first.method)
+    m = find_method(method or first.method)
     step = h if h is not None else (first.h if rtol is None and atol is None else None)
     adaptive = None
     if step is None:

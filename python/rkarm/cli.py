@@ -285,7 +285,7 @@ def _cmd_scenarios(args: argparse.Namespace, console: Console) -> int:
     for name in names():
         sc = load_scenario(name)
         if isinstance(sc, Scenario):
-            table.add_row(name, str(sc.chain.n), sc.controller.law, f"{sc.method}, h = {sc.h}", sc.title)
+            table.add_row(name, str(sc.n), sc.controller.law, f"{sc.method}, h = {sc.h}", sc.title)
         else:
             table.add_row(name, "2 (reduced)", "(in the model)", f"{sc.method}, h = {sc.h}", sc.title)
     console.print(table)

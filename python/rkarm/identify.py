@@ -194,13 +194,13 @@ def identify_joints(t: ArrayLike, U: ArrayLike, Y: ArrayLike, order: tuple[int, 
         raise InvalidArgumentError(f"U, Y: expected two (len(t), joints) arrays, got {uu.shape}, {yy.shape}")
     fits = []
     n = order[1]
+    rms = np.sqrt(np.mean(uu**2, axis=0))
     for i in range(uu.shape[1]):
         fit = identify(tt, uu[:, i], yy[:, i], order)
         dy = _derivatives(tt, yy[:, i], n)
         X = np.column_stack([-dy[k] for k in range(n)] + [uu[:, j] for j in range(uu.shape[1])])
         coef, *_ = np.linalg.lstsq(X, dy[n], rcond=None)
         bj = coef[n:]
-        rms = np.sqrt(np.mean(uu**2, axis=0))
         own = abs(bj[i]) * rms[i]
         others = sum(abs(bj[j]) * rms[j] for j in range(uu.shape[1]) if j != i)
         fits.append(replace(fit, decoupling_error=float(others / own) if own > 0 else float("inf")))

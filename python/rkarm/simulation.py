@@ -300,7 +300,7 @@ def simulate(
         raise InvalidArgumentError("theta0: the initial pose is required (one angle per joint, rad)")
     u0 = np.concatenate([_vector("integral0", integral0, n), th0, _vector("dtheta0", dtheta0, n)])
     t0, t1 = (float(t_span[0]), float(t_span[1]))
-    m = method if isinstance(method, Method) else find_method(method or "RK4")
+    m = find_method(method or "RK4")
     loop = controller._core_loop(chain, th0)
     adaptive = None if h is not None else adaptive_spec(rtol, atol, 3 * n, first_step, max_step, max_steps)
     te = None if t_eval is None else np.ascontiguousarray(t_eval, dtype=np.float64)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import functools
 import hashlib
 import itertools
 import json
@@ -192,7 +193,7 @@ class Sweep:
 
     @property
     def n_joints(self) -> int:
-        return self.base.chain.n
+        return self.base.n
 
     @property
     def labels(self) -> list[str]:
@@ -230,7 +231,7 @@ class Sweep:
             "t_eval": self.t_eval,
         }
 
-    @property
+    @functools.cached_property
     def digest(self) -> str:
         """SHA-256 of the canonical spec: two sweeps with the same digest write the same chunks."""
         text = json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"), allow_nan=True)
@@ -239,7 +240,7 @@ class Sweep:
 
 def _compose(base: Scenario, parameters: Sequence[Parameter], combo: Sequence[Any]) -> dict[str, Any]:
     out: dict[str, Any] = {}
-    n = base.chain.n
+    n = base.n
     for p, v in zip(parameters, combo, strict=True):
         if p.joint is not None:
             current = out.get(p.key)
@@ -366,7 +367,7 @@ def sweep_from_dict(
                 f'got {lengths}; give them equal lengths or use combine = "grid"'
             )
     metrics, t_eval = _record(where, data.get("record", {}), base)
-    summary = _summary_options(where, data.get("summary", {}), parameters, metrics, base.chain.n)
+    summary = _summary_options(where, data.get("summary", {}), parameters, metrics, base.n)
     sweep = Sweep(name, where, base, parameters, combine, chunk_size, metrics, t_eval, summary, title)
     if sweep.n_runs == 0:
         raise SweepError(f"{where}: the sweep has no run")
@@ -430,7 +431,7 @@ def _parameter(where: str, i: int, entry: dict[str, Any], base: Scenario, seed: 
     if not isinstance(broadcast, bool):
         raise SweepError(f"{at}: key 'broadcast' must be true or false, got {broadcast!r}")
     joint = entry.get("joint")
-    n = base.chain.n
+    n = base.n
     if joint is not None and (not _is_int(joint) or not 1 <= joint <= n):
         raise SweepError(f"{at}: key 'joint' must be an integer from 1 to {n} (the arm's links), got {joint!r}")
     if joint is not None and broadcast:
@@ -957,7 +958,12 @@ class SweepResult:
         return [c for c in range(self.sweep.n_chunks) if not _chunk_ok(self.sweep, self.chunks_dir, c)]
 
     def arrow(self) -> Any:
-        """All chunks as one ``pyarrow.Table``, sorted by run (one row per run)."""
+        """All chunks as one ``pyarrow.Table``, sorted by run (one row per run). Read once: a result is
+        the snapshot of a finished sweep (resuming one returns a new result)."""
+        return self._arrow
+
+    @functools.cached_property
+    def _arrow(self) -> Any:
         pa = _require_pyarrow()
         missing = self.missing_chunks()
         if missing:
@@ -976,6 +982,10 @@ class SweepResult:
         """All chunks as a dict of numpy columns, sorted by run: ``run``, the parameters (by
         :attr:`Sweep.labels`; a list-valued parameter as ``key[i]``), the recorded metrics per joint
         (``settling_time_1`` ...), ``final_theta_i``, ``status``, ``nsteps``, ``message``."""
+        return dict(self._table)
+
+    @functools.cached_property
+    def _table(self) -> dict[str, NDArray[Any]]:
         t = self.arrow()
         return {name: np.asarray(t.column(name).to_numpy(zero_copy_only=False)) for name in t.column_names}
 

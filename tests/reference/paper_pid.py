@@ -3,7 +3,7 @@
 M. Baccouch, J. Sun, "Proportional-integral-derivative controller for an n-link revolute robot
 manipulator", Int. J. Robot. Eng. 7:038 (2024); transcription in ``../shared/seeds/003_*.txt``.
 
-This module is the *test reference* for rkarm's paper-PID scenarios (``scenarios/baccouch2024-*.toml``).
+This module is the *test reference* for rkarm's paper-PID scenarios (``python/rkarm/scenarios/baccouch2024-*.toml``).
 It imports nothing from rkarm: every formula is written again from the paper. Equation numbers are the
 paper's own cross-references; the transcription labels the same equations two higher in the first
 number ((2.8) is printed as (4.8), (3.2) as (5.2)):
@@ -156,8 +156,14 @@ def rk4(params: Params, u0: ArrayLike, t_span: tuple[float, float], h: float) ->
     return t, out
 
 
+def example_files() -> list[Path]:
+    """The 2024 paper's examples as shipped with the package (python/rkarm/scenarios/)."""
+    root = Path(__file__).resolve().parents[2]
+    return sorted((root / "python" / "rkarm" / "scenarios").glob("baccouch2024-*.toml"))
+
+
 def load(path: str | Path) -> Params:
-    """Read a scenario TOML (``scenarios/baccouch2024-*.toml``) into the params dict used above.
+    """Read a scenario TOML (``python/rkarm/scenarios/baccouch2024-*.toml``) into the params dict used above.
 
     Keys: name, n, m, l, g, kp, kd, ki, theta_f (arrays of length n), u0 = [x(0), theta(0), theta'(0)]
     (length 3n), t_span, h, method.
@@ -398,9 +404,8 @@ def _main(extended: bool) -> None:
         res = lagrange_residuals(n=n)
         print(f"n = {n}: max relative residuals", ", ".join(f"{k} {v:.1e}" for k, v in res.items()))
     print("printed derivation (5 links)", printed_derivation_residuals())
-    root = Path(__file__).resolve().parents[2]
     scenarios = {}
-    for path in sorted((root / "scenarios").glob("baccouch2024-*.toml")):
+    for path in example_files():
         p = load(path)
         scenarios[p["name"]] = p
         n = p["n"]

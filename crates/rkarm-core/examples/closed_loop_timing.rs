@@ -79,6 +79,7 @@ fn main() {
     println!("forward dynamics (6 links): {fd:.1} ns per call");
     println!("one sin_cos:                {sc:.1} ns");
     println!("six (sin, cos), vectorised: {sc6:.1} ns");
-    println!("closed-loop right-hand side: {rhs:.1} ns ({:.0} % forward dynamics)", 100.0 * fd / rhs);
+    // the public forward dynamics (libm sin/cos, checked slices) is not the rhs's own: no share is printed
+    println!("closed-loop right-hand side: {rhs:.1} ns");
     println!("RK4 step (4 right-hand sides): {step:.1} ns");
 }

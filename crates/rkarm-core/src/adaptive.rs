@@ -660,7 +660,7 @@ impl<'a> Loop<'a> {
                 h = h_new * self.dir;
                 if self.out.naccept.is_multiple_of(1024) && !keep_going() {
                     self.out.sol.status = Status::Interrupted;
-                    self.out.sol.message = format!("interrupted at t = {t}");
+                    self.out.sol.message = crate::driver::interrupted_message(t);
                     self.out.sol.t_stop = t;
                     break;
                 }

@@ -23,6 +23,11 @@ pub enum Output {
 /// The message of a run that reached the end of its span (SciPy's).
 pub const FINISHED: &str = "The solver successfully reached the end of the integration interval.";
 
+/// The message of a run stopped by an interrupt at t (both drivers, and batches of closed loops).
+pub fn interrupted_message(t: f64) -> String {
+    format!("interrupted at t = {t}")
+}
+
 /// How a run ended (SciPy's convention: 0 reached the end, -1 failed).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Status {
@@ -84,7 +89,7 @@ impl FixedOptions {
 }
 
 /// Relative tolerance (in units of h) below which two times are the same point.
-const SAME_POINT: f64 = 1e-9;
+pub(crate) const SAME_POINT: f64 = 1e-9;
 
 /// The span must be finite and of positive length, the initial state finite.
 /// Shared by both drivers.
@@ -269,7 +274,7 @@ pub fn integrate_fixed<S: OdeSystem + ?Sized>(
         }
         if sol.nsteps.is_multiple_of(4096) && !keep_going() {
             sol.status = Status::Interrupted;
-            sol.message = format!("interrupted at t = {t}");
+            sol.message = interrupted_message(t);
             sol.t_stop = t;
             break;
         }

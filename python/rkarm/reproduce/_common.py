@@ -39,10 +39,6 @@ def sci(x: float) -> str:
     return f"{x:.2e}"
 
 
-def as_method(m: str | Method) -> Method:
-    return m if isinstance(m, Method) else method(m)
-
-
 def cost_per_step(m: Method) -> int:
     """Evaluations per step as the 2008 paper counts them: stages (for a limiting formula the f-stages plus
     the one evaluation of y'')."""
@@ -117,7 +113,7 @@ def run_reduced(m: str | Method, h: float, times: Sequence[float] = TIMES, arm: 
     with warnings.catch_warnings():
         # the nonlinear means fall back to the arithmetic mean where a pair of slopes is 0 (at t = 0, e2 = e4 = 0)
         warnings.simplefilter("ignore", RuntimeWarning)
-        res = solve_ivp(arm.system(), (float(times[0]), float(times[-1])), arm.y0, method=as_method(m), h=h,
+        res = solve_ivp(arm.system(), (float(times[0]), float(times[-1])), arm.y0, method=method(m), h=h,
                         t_eval=np.asarray(times))  # fmt: skip
     if not res.success:
         raise RuntimeError(f"{m}: {res.message}")
@@ -148,7 +144,7 @@ def convergence_figures(
     f1, f2 = new_figure(6.4, 4.6), new_figure(6.4, 4.6)
     a1, a2 = f1.subplots(), f2.subplots()
     for name in names:
-        m = as_method(name)
+        m = method(name)
         e = [max(error_at(m, h, t_end), 1e-17) for h in hs]
         errs[m.name] = e
         cost = [cost_per_step(m) * round(t_end / h) for h in hs]

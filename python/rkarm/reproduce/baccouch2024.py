@@ -104,10 +104,10 @@ def build() -> Report:
         sc = load_scenario(f"baccouch2024-{ex}")
         assert isinstance(sc, Scenario)
         tr = simulate(sc)
-        s = rep.section(f"Example {ex} ({sc.chain.n} links)")
+        s = rep.section(f"Example {ex} ({sc.n} links)")
         vals = {v["name"]: v for v in data["value"] if v["example"] == ex}
         rows = []
-        for i in range(sc.chain.n):
+        for i in range(sc.n):
             for letter, arr in (("m", sc.chain.masses), ("l", sc.chain.lengths)):
                 v = vals.get(f"{letter}{i + 1}")
                 printed = v["printed"] if v else "(not printed)"
@@ -161,11 +161,11 @@ def build() -> Report:
     for ex in EXAMPLES:
         sc = load_scenario(f"baccouch2024-{ex}")
         assert isinstance(sc, Scenario)
-        chk = energy_check(sc.chain, energy_theta0(sc.chain.n))
+        chk = energy_check(sc.chain, energy_theta0(sc.n))
         first = first or chk
         end = "" if chk["min_ok"] else f" (run stopped at t = {chk['min_t_end']:.3g})"
         stops.append(f"{ex}: {chk['min_message']}")
-        rows.append([ex, str(sc.chain.n), sci(chk["drift_max"]), sci(chk["drift_min_true"]) + end,
+        rows.append([ex, str(sc.n), sci(chk["drift_max"]), sci(chk["drift_min_true"]) + end,
                      sci(chk["drift_min_printed"]) + end, f"{chk['min_eig']:.4g}"])  # fmt: skip
     s.table(
         "Relative energy drift of the free arm",

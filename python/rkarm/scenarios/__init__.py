@@ -16,6 +16,7 @@ expected form.
 from __future__ import annotations
 
 import copy
+import functools
 import math
 import tomllib
 from dataclasses import dataclass
@@ -328,7 +329,13 @@ class Scenario(_ScenarioFile):
     """A validated scenario of the planar chain under a controller (``kind = "chain"``, the default)."""
 
     @property
+    def n(self) -> int:
+        """The number of links (without building the chain)."""
+        return len(self.data["arm"]["masses"])
+
+    @functools.cached_property
     def chain(self) -> PlanarChain:
+        """The arm (built once per scenario)."""
         a = self.data["arm"]
         return PlanarChain(a["masses"], a["lengths"], a.get("gravity", 9.81))
 

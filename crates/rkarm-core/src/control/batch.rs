@@ -1,13 +1,16 @@
 //! Many closed-loop runs at once, on all cores (rayon): per run the metrics
 //! (from every step), the final state and, on request only, the records at
-//! given times, so that memory is bounded by what is asked for. Runs that
+//! given times. A pack keeps only those; a run one by one records its whole
+//! trajectory while it runs (the metrics are taken from it, then it is
+//! dropped), so its memory is that of one run. Runs that
 //! can share a pack are stepped together in SIMD lanes ([`super::lanes`]);
 //! the others, and any pack that gives up, run one by one.
 
 use super::closed_loop::ClosedLoop;
-use super::lanes::{lane_width, run_pack, PackPlan};
-use super::metrics::{joint_metrics, JointMetrics};
+use super::lanes::{grid_picks, lane_width, run_pack, PackPlan};
+use super::metrics::{JointMetrics, MetricsAccumulator};
 use super::simulate::{simulate, Stepping, Trajectory};
+use crate::driver::FixedGrid;
 use crate::driver::Status;
 use crate::error::{CoreError, Result};
 use crate::kernel::Scheme;
@@ -57,6 +60,10 @@ pub fn simulate_batch(
             "y0",
             format!("{} initial states for {} runs; give one per run", u0.len(), loops.len()),
         ));
+    }
+    if let Some(ts) = opts.t_eval {
+        // once for every run and path (a single run checks the same in simulate)
+        crate::driver::validate_t_eval(ts, opts.span, 1e-12)?;
     }
     let plan = PackPlan::new(scheme, opts);
     let width = if plan.is_some() { lane_width() } else { 0 };
@@ -122,7 +129,7 @@ fn one_run(
     let traj = simulate(scheme, &mut sys, opts.span, u0, opts.stepping, None, &mut keep_going)?;
     let metrics = metrics_of(&traj, sys.controller().reference.final_value());
     let records = match opts.t_eval {
-        Some(ts) => match on_grid(&traj, ts, opts.stepping, n) {
+        Some(ts) => match on_grid(&traj, ts, opts, n) {
             Some(picked) => Some(picked),
             None => {
                 // times between the steps: a second run that steps to them (the driver's rule)
@@ -146,19 +153,13 @@ fn one_run(
 
 /// With fixed steps and every requested time on the step grid, the records at
 /// those times are among the every-step records: pick them (no second run).
-fn on_grid(traj: &Trajectory, ts: &[f64], stepping: &Stepping, n: usize) -> Option<(Vec<f64>, Vec<f64>, Vec<f64>)> {
-    let Stepping::Fixed { h } = stepping else { return None };
-    let t0 = *traj.t.first()?;
+fn on_grid(traj: &Trajectory, ts: &[f64], opts: &BatchOptions<'_>, n: usize) -> Option<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+    let Stepping::Fixed { h } = opts.stepping else { return None };
+    let grid = FixedGrid::new(opts.span.0, opts.span.1, *h);
+    let picks = grid_picks(ts, &grid, *h)?;
     let (mut t, mut u, mut tau) = (vec![], vec![], vec![]);
-    for &te in ts {
-        let k = ((te - t0) / h).round();
-        if k < 0.0 || k as usize >= traj.t.len() {
-            return None;
-        }
-        let k = k as usize;
-        if (traj.t[k] - te).abs() > 1e-9 * h {
-            return None;
-        }
+    for k in picks {
+        let k = usize::try_from(k).ok().filter(|&k| k < traj.t.len())?;
         t.push(traj.t[k]);
         u.extend_from_slice(&traj.u[3 * n * k..3 * n * (k + 1)]);
         tau.extend_from_slice(&traj.tau[n * k..n * (k + 1)]);
@@ -169,6 +170,13 @@ fn on_grid(traj: &Trajectory, ts: &[f64], stepping: &Stepping, n: usize) -> Opti
 /// Per-joint metrics of a recorded run against the final reference values.
 pub fn metrics_of(traj: &Trajectory, target: &[f64]) -> Vec<JointMetrics> {
     let n = traj.n;
-    let theta: Vec<f64> = traj.u.chunks_exact(3 * n).flat_map(|u| u[n..2 * n].iter().copied()).collect();
-    (0..n).map(|i| joint_metrics(&traj.t, &theta, &traj.tau, n, i, target[i])).collect()
+    (0..n)
+        .map(|i| {
+            let mut acc = MetricsAccumulator::new([target[i]]);
+            for ((t, u), tau) in traj.t.iter().zip(traj.u.chunks_exact(3 * n)).zip(traj.tau.chunks_exact(n)) {
+                acc.push(*t, [u[n + i]], [tau[i]]);
+            }
+            acc.finish(0)
+        })
+        .collect()
 }

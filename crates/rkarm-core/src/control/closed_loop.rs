@@ -98,6 +98,9 @@ pub struct ClosedLoop {
     held: Option<Vec<f64>>,
     max_rate: f64,
     core: LoopCore<Lanes<1>>,
+    /// The processor has AVX2 and FMA: the hot methods run their twins compiled for them
+    /// (decided once, here, not per evaluation).
+    fma: bool,
 }
 
 impl ClosedLoop {
@@ -111,7 +114,7 @@ impl ClosedLoop {
         let law = Law::pack::<1>(&[&controller.law]).expect("one law packs with itself");
         let limit = controller.torque_limit.as_ref().map(|l| as_lanes(l).to_vec());
         let core = LoopCore::new(n, law, limit, fast_paper_pid);
-        Ok(ClosedLoop { plant, controller, model, held: None, max_rate: DEFAULT_MAX_RATE, core })
+        Ok(ClosedLoop { plant, controller, model, held: None, max_rate: DEFAULT_MAX_RATE, core, fma: has_fma() })
     }
 
     /// Joint rates above `max_rate` stop the run as diverged.
@@ -175,7 +178,7 @@ impl ClosedLoop {
     pub fn command(&mut self, t: f64, u: &[f64], tau: &mut [f64], tau_hat: &mut [f64]) -> Result<()> {
         check_state(u, self.n())?;
         #[cfg(target_arch = "x86_64")]
-        if has_fma() {
+        if self.fma {
             // SAFETY: the processor has AVX2 and FMA (checked just above)
             unsafe { self.command_fma(t, u) };
         } else {
@@ -215,7 +218,7 @@ impl ClosedLoop {
         out.reference.copy_from_slice(as_f64(&self.core.scratch.qd));
         let dtheta = &u[2 * self.n()..];
         #[cfg(target_arch = "x86_64")]
-        if has_fma() {
+        if self.fma {
             // SAFETY: the processor has AVX2 and FMA (checked just above)
             unsafe { self.plant_fma(dtheta, &out.tau, &mut out.ddtheta) };
             return Ok(());
@@ -271,7 +274,7 @@ impl ClosedLoop {
 }
 
 /// The error of a run whose joint `joint` (0-based) turns at `rate` at t.
-pub(crate) fn divergence(t: f64, joint: usize, rate: f64, max_rate: f64) -> CoreError {
+fn divergence(t: f64, joint: usize, rate: f64, max_rate: f64) -> CoreError {
     CoreError::invalid(
         "simulation",
         format!(
@@ -316,7 +319,7 @@ impl OdeSystem for ClosedLoop {
         check_state(du, n)?;
         self.check_rates(t, &u[2 * n..])?;
         #[cfg(target_arch = "x86_64")]
-        if has_fma() {
+        if self.fma {
             // SAFETY: the processor has AVX2 and FMA (checked just above)
             unsafe { self.rhs_fma(t, u, du) };
             return Ok(());

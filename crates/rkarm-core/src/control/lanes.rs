@@ -26,8 +26,8 @@ use super::closed_loop::{ClosedLoop, LoopCore};
 use super::law::Law;
 use super::metrics::MetricsAccumulator;
 use super::reference::Reference;
-use super::simulate::Stepping;
-use crate::driver::{validate, FixedGrid, Output, Status};
+use super::simulate::{Stepping, RUN_FINISHED};
+use crate::driver::{interrupted_message, validate, FixedGrid, Output, Status, SAME_POINT};
 use crate::kernel::Scheme;
 use crate::models::{trig, Lanes, PlanarChain, Real};
 use crate::tableau::Tableau;
@@ -35,10 +35,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Runs per pack with AVX-512 and with AVX2: three vectors per number, so
 /// that independent instructions hide each other's latency (the O(n)
-/// recursions are long chains of dependent operations). With AVX-512, 24
-/// ran the 2-link batch fastest of 8, 16, 24, 32, 40 and 48 (46 ns per run
-/// and step against 51 for 16 and 50 for 32; `examples/batch_timing.rs`);
-/// with AVX2 alone, 12 ran at 73 ns against 78 for 8 and 71-76 for 16.
+/// recursions are long chains of dependent operations). The widths were
+/// chosen by editing these constants and timing
+/// `cargo run --release -p rkarm-core --example batch_timing 480` (2-link
+/// computed torque): with AVX-512, 24 was the fastest of 8, 16, 24, 32, 40
+/// and 48; with AVX-512 disabled in `lane_width`, 12 was as fast as 16 and
+/// faster than 8 (docs/sweeps.md gives the batch's figures).
 pub(crate) const AVX512_PACK: usize = 24;
 pub(crate) const AVX2_PACK: usize = 12;
 
@@ -94,14 +96,16 @@ impl<'a> PackPlan<'a> {
     }
 }
 
-/// The step index of each requested time, if every one is a grid point
-/// (the one-by-one path's rule for picking records instead of re-running).
-fn grid_picks(ts: &[f64], grid: &FixedGrid, h: f64) -> Option<Vec<u64>> {
+/// The step index of each requested time, if every one is a point of the
+/// grid (to [`SAME_POINT`] steps): the records at those times are then among
+/// the every-step records, and are picked instead of re-run. Shared by the
+/// packs and the one-by-one path of a batch.
+pub(crate) fn grid_picks(ts: &[f64], grid: &FixedGrid, h: f64) -> Option<Vec<u64>> {
     let t0 = grid.at(0);
     ts.iter()
         .map(|&te| {
             let k = ((te - t0) / h).round();
-            let ok = k >= 0.0 && k as u64 <= grid.steps && (grid.at(k as u64) - te).abs() <= 1e-9 * h;
+            let ok = k >= 0.0 && k as u64 <= grid.steps && (grid.at(k as u64) - te).abs() <= SAME_POINT * h;
             ok.then_some(k as u64)
         })
         .collect()
@@ -387,9 +391,9 @@ fn step_pack<const N: usize>(
     pack.command(t, &y);
     records.push(nsteps, t, &y, &pack.core.tau);
     let (status, message, t_stop) = if interrupted {
-        (Status::Interrupted, format!("interrupted at t = {t}"), t)
+        (Status::Interrupted, interrupted_message(t), t)
     } else {
-        (Status::Finished, "The simulation reached the end of the time span.".to_string(), grid.at(grid.steps))
+        (Status::Finished, RUN_FINISHED.to_string(), grid.at(grid.steps))
     };
     let runs = (0..N)
         .map(|r| BatchRun {

@@ -155,9 +155,9 @@ impl Law {
             return None;
         }
         // gain vector j of every run, joint by joint, into lanes
-        let column = |j: usize| -> Vec<Lanes<N>> {
-            (0..n).map(|i| Lanes(std::array::from_fn(|r| laws[r].gains()[j].1[i]))).collect()
-        };
+        let gains: [Vec<(&str, &[f64])>; N] = std::array::from_fn(|r| laws[r].gains());
+        let column =
+            |j: usize| -> Vec<Lanes<N>> { (0..n).map(|i| Lanes(std::array::from_fn(|r| gains[r][j].1[i]))).collect() };
         Some(match first {
             Law::PaperPid { .. } => Law::PaperPid { kp: column(0), kd: column(1), ki: column(2) },
             Law::Pid { .. } => Law::Pid { kp: column(0), kd: column(1), ki: column(2) },

@@ -5,7 +5,7 @@
 
 use super::closed_loop::{ClosedLoop, StepOutputs};
 use crate::adaptive::{integrate_adaptive, AdaptiveOptions, NoEvents};
-use crate::driver::{integrate_fixed, FixedOptions, Output, Status};
+use crate::driver::{integrate_fixed, FixedGrid, FixedOptions, Output, Status};
 use crate::error::{CoreError, Result};
 use crate::kernel::Scheme;
 use crate::special::limiting::SecondDerivative;
@@ -43,8 +43,8 @@ pub struct Trajectory {
     pub u_end: Vec<f64>,
 }
 
-/// Relative tolerance (in control periods) for the last sample landing on t1.
-const SAME_SAMPLE: f64 = 1e-9;
+/// The message of a closed-loop run that reached t1 (one by one or in a pack).
+pub const RUN_FINISHED: &str = "The simulation reached the end of the time span.";
 
 /// Run the closed loop `sys` from `u0` over `(t0, t1)` (t1 > t0), recording at
 /// every step or at `t_eval`. A failure (divergence, non-finite state) or an
@@ -83,7 +83,7 @@ pub fn simulate(
     }
     if traj.status.is_none() {
         traj.status = Some(Status::Finished);
-        traj.message = "The simulation reached the end of the time span.".to_string();
+        traj.message = RUN_FINISHED.to_string();
         traj.t_stop = t1;
     }
     Ok(traj)
@@ -102,19 +102,15 @@ fn sampled(
     traj: &mut Trajectory,
 ) -> Result<()> {
     let n = sys.n();
-    let ratio = (t1 - t0) / period;
-    let segments = if (ratio - ratio.round()).abs() <= SAME_SAMPLE * ratio.max(1.0) {
-        ratio.round().max(1.0) as u64
-    } else {
-        ratio.ceil() as u64
-    };
+    // the sample instants are the fixed-step driver's grid with h = period (t1 snapped when on it)
+    let grid = FixedGrid::new(t0, t1, period);
+    let segments = grid.steps.max(1);
     let (mut tau, mut tau_hat) = (vec![0.0; n], vec![0.0; n]);
     let mut u = u0.to_vec();
     let mut next = 0usize;
     for k in 0..segments {
-        let a = t0 + k as f64 * period;
         let last = k + 1 == segments;
-        let b = if last { t1 } else { t0 + (k + 1) as f64 * period };
+        let (a, b) = (grid.at(k), if last { t1 } else { grid.at(k + 1) });
         // the law sees the state at the sample instant (command ignores the held torque);
         // its torque acts until the next one
         sys.command(a, &u, &mut tau, &mut tau_hat)?;

@@ -190,8 +190,12 @@ fn a_batch_equals_its_runs_one_by_one() {
 fn packs_equal_their_runs_one_by_one_for_every_law() {
     use std::sync::atomic::{AtomicBool, AtomicUsize};
     let width = lanes::lane_width();
+    if width == 0 {
+        eprintln!("no SIMD pack kernel on this processor: packs are not used, nothing to compare");
+        return;
+    }
     // one short of a full pack: the pack is padded, the padding dropped
-    let runs = if width == 0 { 4 } else { width - 1 };
+    let runs = width - 1;
     let gain = |r: usize, base: f64| vec![base * (1.0 + 0.15 * r as f64), base, base * 0.5];
     let law = |kind: usize, r: usize| match kind {
         0 => Law::PaperPid { kp: gain(r, 30.0), kd: gain(r, 10.0), ki: gain(r, 5.0) },
@@ -261,7 +265,11 @@ fn packs_equal_their_runs_one_by_one_for_every_law() {
 #[test]
 fn a_pack_with_a_diverging_run_falls_back_to_one_by_one() {
     use std::sync::atomic::{AtomicBool, AtomicUsize};
-    let runs = lanes::lane_width().max(2);
+    let runs = lanes::lane_width();
+    if runs == 0 {
+        eprintln!("no SIMD pack kernel on this processor: packs are not used, nothing to compare");
+        return;
+    }
     let loops: Vec<ClosedLoop> = (0..runs)
         .map(|r| {
             let k = if r == 1 { -20.0 } else { 20.0 + r as f64 };
@@ -304,4 +312,22 @@ fn the_portable_path_gives_the_bits_of_the_fma_twins() {
     assert_eq!(bits(&portable.u), bits(&twins.u));
     assert_eq!(bits(&portable.tau), bits(&twins.tau));
     assert_eq!(bits(&portable.ddtheta), bits(&twins.ddtheta));
+}
+
+/// The batch checks t_eval once for every path: unsorted times are an error,
+/// as for a single run (a pack would otherwise keep only the sorted prefix).
+#[test]
+fn a_batch_rejects_unsorted_output_times() {
+    use std::sync::atomic::{AtomicBool, AtomicUsize};
+    let loops = vec![ClosedLoop::new(three_link(), paper_pid(vec![HALF_PI, 0.0, 0.0])).unwrap(); 3];
+    let stepping = Stepping::Fixed { h: 0.01 };
+    let ts = [1.0, 0.5];
+    let opts = BatchOptions { span: (0.0, 2.0), stepping: &stepping, t_eval: Some(&ts), threads: 1 };
+    let err = simulate_batch(&rk4(), &loops, &vec![u0(); 3], &opts, &AtomicBool::new(false), &AtomicUsize::new(0))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("sorted"), "{err}");
+    let mut one = loops[0].clone();
+    let single = simulate(&rk4(), &mut one, (0.0, 2.0), &u0(), &stepping, Some(&ts), &mut || true).unwrap_err();
+    assert_eq!(single.to_string(), err);
 }

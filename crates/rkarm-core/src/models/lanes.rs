@@ -252,16 +252,20 @@ thread_local! {
 mod tests {
     use super::*;
 
-    /// Each lane computes what f64 computes, bit for bit.
+    /// Where the two arithmetics differ by design: mul_add is one fused,
+    /// exactly rounded operation in Lanes (f64::mul_add's bits) and two
+    /// roundings for Scalar types (the formula as written).
     #[test]
-    fn lanes_compute_what_f64_computes() {
-        let (a, b) = ([0.1, -3.0, 7.25, 1e-300], [3.0, 0.7, -2.0, 5.0]);
-        let (la, lb) = (Lanes(a), Lanes(b));
-        let expr = |x: f64, y: f64| ((x * y - y) / (x + 2.0) + (-x).recip() * 0.3).clamp_abs(1.5);
-        let lanes = ((la * lb - lb) / (la + 2.0) + (-la).recip() * 0.3).clamp_abs(Lanes::splat(1.5));
-        for i in 0..4 {
-            assert_eq!(lanes.0[i].to_bits(), expr(a[i], b[i]).to_bits(), "lane {i}");
-            assert_eq!(la.saturate(lb).0[i], saturate(a[i], b[i]));
+    fn mul_add_fuses_in_lanes_only() {
+        // 1 + 2^-30 squared minus (1 + 2^-29): exactly 2^-60, lost to rounding when not fused
+        let x = 1.0 + 2f64.powi(-30);
+        let c = -(1.0 + 2f64.powi(-29));
+        let fused = Lanes([x; 4]).mul_add(Lanes([x; 4]), Lanes([c; 4]));
+        assert_eq!(fused.0, [2f64.powi(-60); 4]);
+        assert_eq!(fused.0[0].to_bits(), x.mul_add(x, c).to_bits());
+        assert_eq!(Real::mul_add(x, x, c), 0.0);
+        for (a, phi) in [(0.5, 0.25), (-2.0, 0.0), (0.0, 0.0), (0.1, 0.3)] {
+            assert_eq!(Lanes([a; 2]).saturate(Lanes([phi; 2])).0, [saturate(a, phi); 2]);
         }
         assert_eq!(saturate(-2.0, 0.0), -1.0);
         assert_eq!(saturate(0.0, 0.0), 0.0);

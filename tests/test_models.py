@@ -41,7 +41,7 @@ from rkarm.models import (
     torque_relative_to_absolute,
 )
 
-ALGS = ("recursive", "cholesky")
+ALGS = ("auto", "recursive", "cholesky")  # "auto": the closed form for two links, else "recursive"
 
 
 def random_chain(rng: np.random.Generator, n: int, g: float = 9.81) -> PlanarChain:
@@ -96,7 +96,7 @@ def test_free_arm_system_equals_forward_dynamics_and_a_python_callable() -> None
     tau = rng.uniform(-2, 2, 4)
     theta, dtheta, _ = random_states(rng, 4)
     y = arm.state(theta, dtheta)
-    for alg in ("auto", *ALGS):
+    for alg in ALGS:
         f = arm.system(tau, algorithm=alg)(0.0, y)
         assert np.array_equal(f[:4], dtheta)
         assert np.array_equal(f[4:], arm.forward_dynamics(theta, dtheta, tau, algorithm=alg))
@@ -201,7 +201,44 @@ def test_recursive_and_cholesky_agree_up_to_n_500() -> None:
         dense = arm.forward_dynamics(theta, dtheta, tau, algorithm="cholesky")
         for b in range(3):
             assert rel_err(fast[b], dense[b]) < 1e-10, n
-        assert np.array_equal(arm.forward_dynamics(theta, dtheta, tau), fast)  # "auto" is the recursion
+        if n != 2:  # "auto" is the recursion but for two links
+            assert np.array_equal(arm.forward_dynamics(theta, dtheta, tau), fast)
+
+
+def test_two_link_closed_form_against_60_digit_arithmetic() -> None:
+    """ "auto" for two links (the closed form) against M^-1 (tau - c - G) in 60-digit arithmetic (mpmath,
+    from the model's formulas and the same double inputs), on random chains and on the ill-conditioned
+    pose: a light inner mass (1e-6) with the links within 1e-3 rad of alignment."""
+    mp = pytest.importorskip("mpmath").mp
+    mp.dps = 60
+    rng = np.random.default_rng(21)
+    worst = {alg: {False: 0.0, True: 0.0} for alg in ALGS}
+    for case in range(200):
+        ill = case % 2 == 1
+        lengths = rng.uniform(0.5, 1.5, 2)
+        masses = np.array([1e-6, 1.0]) if ill else rng.uniform(0.5, 2.0, 2)
+        theta = rng.uniform(-np.pi, np.pi, 2)
+        if ill:
+            theta[1] = theta[0] + rng.uniform(-1e-3, 1e-3)
+        dtheta, tau = rng.uniform(-2, 2, 2), rng.uniform(-5, 5, 2)
+        arm = rkarm.models.PlanarChain(masses, lengths, 9.81)
+        th, w, u, ln, m = ([mp.mpf(float(x)) for x in v] for v in (theta, dtheta, tau, lengths, masses))
+        g, s1, k, d = mp.mpf(9.81), m[0] + m[1], m[1] * ln[0] * ln[1], th[0] - th[1]
+        M = mp.matrix([[s1 * ln[0] ** 2, k * mp.cos(d)], [k * mp.cos(d), m[1] * ln[1] ** 2]])
+        r = mp.matrix(
+            [
+                u[0] - k * mp.sin(d) * w[1] ** 2 - g * s1 * ln[0] * mp.cos(th[0]),
+                u[1] + k * mp.sin(d) * w[0] ** 2 - g * m[1] * ln[1] * mp.cos(th[1]),
+            ]
+        )
+        x = mp.lu_solve(M, r)
+        exact = np.array([float(x[0]), float(x[1])])
+        for alg in ALGS:
+            got = arm.forward_dynamics(theta, dtheta, tau, algorithm=alg)
+            worst[alg][ill] = max(worst[alg][ill], float(np.max(np.abs(got - exact)) / np.max(np.abs(exact))))
+    assert worst["auto"][False] < 1e-14 and worst["auto"][True] < 1e-12, worst
+    # the ill-conditioned pose is where the closed form's det M = k^2 (m1/m2 + sin^2 d) pays
+    assert worst["auto"][True] < worst["recursive"][True] / 10 and worst["auto"][True] < worst["cholesky"][True] / 10
 
 
 def pin_chain(m: np.ndarray, lens: np.ndarray, g: float):

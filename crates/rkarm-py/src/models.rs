@@ -73,12 +73,13 @@ fn batch_of(py: Python<'_>, name: &str, shape: &[usize], n: usize) -> PyResult<O
 
 fn parse_algorithm(py: Python<'_>, algorithm: &str) -> PyResult<Algorithm> {
     match algorithm {
-        "auto" | "recursive" => Ok(Algorithm::ArticulatedBody),
+        "auto" => Ok(Algorithm::Auto),
+        "recursive" => Ok(Algorithm::ArticulatedBody),
         "cholesky" => Ok(Algorithm::MassMatrix),
         other => Err(rkarm_error(
             py,
             "InvalidArgumentError",
-            format!("algorithm: expected 'auto', 'recursive' (O(n)) or 'cholesky' (O(n^3)), got '{other}'"),
+            format!("algorithm: expected 'auto' (closed form for two links, else O(n)), 'recursive' (O(n)) or 'cholesky' (O(n^3)), got '{other}'"),
         )),
     }
 }

@@ -32,7 +32,8 @@ Algorithm = Literal["auto", "recursive", "cholesky"]
 
 #: Forward-dynamics algorithms: "recursive" is the O(n) articulated-body
 #: recursion, "cholesky" forms M and solves by Cholesky (O(n^3)); "auto" is
-#: the recursion, which the core measured faster at every n from 1 to 1000.
+#: the closed form for two links and the recursion otherwise (the fastest at
+#: every n the core measured, 1 to 1000).
 ALGORITHMS: tuple[str, ...] = ("auto", "recursive", "cholesky")
 
 
@@ -218,8 +219,9 @@ class PlanarChain:
             Generalized forces of the absolute angles (default zero).
         algorithm : {"auto", "recursive", "cholesky"}
             "recursive": the O(n) articulated-body recursion; "cholesky": M
-            and a Cholesky solve, O(n^3). "auto" is the recursion (faster at
-            every n measured, ``docs/models.md``).
+            and a Cholesky solve, O(n^3). "auto": the closed form for two
+            links, the recursion otherwise (the fastest at every n measured,
+            ``docs/models.md``).
         """
         return self._core.forward_dynamics(theta, dtheta, tau, algorithm)
 

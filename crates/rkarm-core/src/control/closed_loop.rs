@@ -77,13 +77,13 @@ impl<T: Real> LoopCore<T> {
         if self.fast_paper_pid {
             // theta'' = -M^-1 (c + G) + tau_hat: one O(n) pass, no M
             self.law.torque_hat(x, theta, dtheta, &mut self.tau_hat, &self.scratch);
-            plant.articulated(dtheta, &self.scratch.zeros, ddtheta, &mut self.ws);
+            plant.forward_dynamics_loaded(dtheta, &self.scratch.zeros, ddtheta, &mut self.ws);
             for (a, th) in ddtheta.iter_mut().zip(&self.tau_hat) {
                 *a += *th;
             }
         } else {
             self.command(model, x, theta, dtheta);
-            plant.articulated(dtheta, &self.tau, ddtheta, &mut self.ws);
+            plant.forward_dynamics_loaded(dtheta, &self.tau, ddtheta, &mut self.ws);
         }
     }
 }
@@ -115,6 +115,13 @@ impl ClosedLoop {
         let limit = controller.torque_limit.as_ref().map(|l| as_lanes(l).to_vec());
         let core = LoopCore::new(n, law, limit, fast_paper_pid);
         Ok(ClosedLoop { plant, controller, model, held: None, max_rate: DEFAULT_MAX_RATE, core, fma: has_fma() })
+    }
+
+    /// This loop with another law of the same plant, reference, limits and
+    /// model (a batch's gain sets: one loop built, the others copied from it).
+    pub fn with_law(&self, law: Law) -> Result<ClosedLoop> {
+        let controller = Controller { law, ..self.controller.clone() };
+        Ok(ClosedLoop::new(self.plant.clone(), controller)?.with_max_rate(self.max_rate))
     }
 
     /// Joint rates above `max_rate` stop the run as diverged.
@@ -230,7 +237,7 @@ impl ClosedLoop {
     /// The plant's theta'' under tau (trig loaded).
     #[inline(always)]
     fn plant_checked(&mut self, dtheta: &[f64], tau: &[f64], ddtheta: &mut [f64]) {
-        self.plant.articulated(as_lanes(dtheta), as_lanes(tau), as_lanes_mut(ddtheta), &mut self.core.ws);
+        self.plant.forward_dynamics_loaded(as_lanes(dtheta), as_lanes(tau), as_lanes_mut(ddtheta), &mut self.core.ws);
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -251,7 +258,7 @@ impl ClosedLoop {
         self.load(t, theta);
         let (x, theta, dtheta, ddtheta) = (as_lanes(x), as_lanes(theta), as_lanes(dtheta), as_lanes_mut(ddtheta));
         match &self.held {
-            Some(h) => self.plant.articulated(dtheta, as_lanes(h), ddtheta, &mut self.core.ws),
+            Some(h) => self.plant.forward_dynamics_loaded(dtheta, as_lanes(h), ddtheta, &mut self.core.ws),
             None => self.core.accelerations((&self.plant, &self.model), x, theta, dtheta, ddtheta),
         }
         for i in 0..n {

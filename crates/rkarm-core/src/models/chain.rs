@@ -238,8 +238,9 @@ impl PlanarChain {
         Ok(())
     }
 
-    /// Inverse dynamics tau = M theta'' + c + G into `tau` (length n), by the
-    /// O(n) Newton-Euler recursion: outward, the mass accelerations
+    /// Inverse dynamics tau = M theta'' + c + G into `tau` (length n): for two
+    /// links in closed form ([`super::two_link`]), otherwise by the O(n)
+    /// Newton-Euler recursion: outward, the mass accelerations
     /// a_i = sum_{j <= i} l_j (theta''_j e_j - theta'_j^2 u_j) with
     /// u_j = (cos, sin) theta_j and e_j = (-sin, cos) theta_j; inward, the
     /// force carried by link k, f_k = sum_{i >= k} m_i (a_i + g y-hat), whose
@@ -263,11 +264,30 @@ impl PlanarChain {
         Ok(())
     }
 
-    /// The recursion of [`PlanarChain::inverse_dynamics`] from
-    /// `trig[k] = [cos theta_k, sin theta_k]`, every slice of length n;
-    /// `acc` is scratch (length n).
+    /// [`PlanarChain::inverse_dynamics`] from `trig[k] = [cos theta_k, sin theta_k]`,
+    /// every slice of length n: the closed form for two links
+    /// ([`super::two_link`]), the Newton-Euler recursion otherwise; `acc` is
+    /// the recursion's scratch (length n).
     #[inline(always)]
     pub(crate) fn inverse_dynamics_loaded<T: Real>(
+        &self,
+        trig: &[[T; 2]],
+        dtheta: &[T],
+        ddtheta: &[T],
+        tau: &mut [T],
+        acc: &mut [[T; 2]],
+    ) {
+        if self.n() == 2 {
+            self.two_link_inverse(trig, dtheta, ddtheta, tau);
+        } else {
+            self.newton_euler_loaded(trig, dtheta, ddtheta, tau, acc);
+        }
+    }
+
+    /// The O(n) Newton-Euler recursion of [`PlanarChain::inverse_dynamics`]
+    /// (arguments as for [`Self::inverse_dynamics_loaded`]).
+    #[inline(always)]
+    pub(crate) fn newton_euler_loaded<T: Real>(
         &self,
         trig: &[[T; 2]],
         dtheta: &[T],

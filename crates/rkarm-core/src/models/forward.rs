@@ -1,6 +1,8 @@
-//! Forward dynamics theta'' = M^-1 (tau - c - G) of the planar chain, two ways:
+//! Forward dynamics theta'' = M^-1 (tau - c - G) of the planar chain, three ways:
 //!
-//! - [`Algorithm::ArticulatedBody`] (the default): an O(n) articulated-body
+//! - [`Algorithm::Auto`] (the default): the closed form for two links
+//!   ([`super::two_link`]), the articulated-body recursion otherwise;
+//! - [`Algorithm::ArticulatedBody`]: an O(n) articulated-body
 //!   recursion written directly in absolute angles (derivation below);
 //! - [`Algorithm::MassMatrix`]: form M, c and G from their formulas (O(n^2))
 //!   and solve with a Cholesky factorization (O(n^3)).
@@ -36,10 +38,14 @@ use crate::error::{CoreError, Result};
 /// How [`PlanarChain::forward_dynamics`] solves for theta''.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Algorithm {
-    /// O(n) articulated-body recursion (the default: in release builds it was
-    /// faster than [`Algorithm::MassMatrix`] at every n measured, 1 to 1000;
-    /// see the `#[ignore]`d timing test of this module).
+    /// The fastest exact route: for two links the closed form of
+    /// [`super::two_link`] (a third of the recursion's arithmetic), otherwise
+    /// [`Algorithm::ArticulatedBody`].
     #[default]
+    Auto,
+    /// O(n) articulated-body recursion (in release builds it was faster than
+    /// [`Algorithm::MassMatrix`] at every n measured, 1 to 1000; see the
+    /// `#[ignore]`d timing test of this module).
     ArticulatedBody,
     /// Form M (O(n^2)) and solve M theta'' = tau - c - G by Cholesky (O(n^3)).
     MassMatrix,
@@ -136,6 +142,10 @@ impl PlanarChain {
         ws.fit(n);
         ws.load_trig(theta);
         match algorithm {
+            Algorithm::Auto => {
+                self.forward_dynamics_loaded(dtheta, tau, ddtheta, ws);
+                Ok(())
+            }
             Algorithm::ArticulatedBody => {
                 self.articulated(dtheta, tau, ddtheta, ws);
                 Ok(())
@@ -144,9 +154,27 @@ impl PlanarChain {
         }
     }
 
-    /// The O(n) forward dynamics with `ws.trig` already loaded for theta and
-    /// every slice of length n (the closed loop's entry: it loads the trig
-    /// once for the law and the plant, and checks the lengths once).
+    /// [`Algorithm::Auto`]'s forward dynamics with `ws.trig` already loaded
+    /// for theta and every slice of length n (the closed loop's entry: it
+    /// loads the trig once for the law and the plant, and checks the lengths
+    /// once).
+    #[inline(always)]
+    pub(crate) fn forward_dynamics_loaded<T: Real>(
+        &self,
+        dtheta: &[T],
+        tau: &[T],
+        ddtheta: &mut [T],
+        ws: &mut ChainWorkspace<T>,
+    ) {
+        if self.n() == 2 {
+            self.two_link_forward(&ws.trig, dtheta, tau, ddtheta);
+        } else {
+            self.articulated(dtheta, tau, ddtheta, ws);
+        }
+    }
+
+    /// The O(n) articulated-body recursion (arguments as for
+    /// [`Self::forward_dynamics_loaded`]).
     #[inline(always)]
     pub(crate) fn articulated<T: Real>(&self, dtheta: &[T], tau: &[T], ddtheta: &mut [T], ws: &mut ChainWorkspace<T>) {
         self.articulated_inward(dtheta, tau, ws);

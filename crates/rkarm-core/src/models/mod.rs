@@ -22,7 +22,8 @@
 //! Layout: [`chain`] the model, its kinematics, energy, M, c, G and the O(n)
 //! inverse dynamics; [`forward`] forward dynamics (O(n) articulated-body
 //! recursion or O(n^3) Cholesky of M) and the reusable workspace; [`joints`]
-//! absolute <-> relative angles, rates and torques; [`linearize`] exact
+//! absolute <-> relative angles, rates and torques; `two_link` the closed
+//! forms for two links, which both dynamics use there; [`linearize`] exact
 //! Jacobian-vector products and Jacobians of the state derivative by dual
 //! numbers; [`arm`] the free arm as an [`OdeSystem`](crate::system::OdeSystem);
 //! [`lanes`] the arithmetic the closed loop shares between one run and a pack
@@ -54,6 +55,7 @@ pub mod joints;
 pub mod lanes;
 pub mod linearize;
 pub mod trig;
+mod two_link;
 
 #[cfg(test)]
 mod tests;

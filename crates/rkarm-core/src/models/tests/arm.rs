@@ -1,7 +1,7 @@
 //! The free arm as an `OdeSystem`, through the crate's own fixed-step driver.
 
-use super::super::{Algorithm, ChainWorkspace, FreeArm};
-use super::{random_chain, random_state, rk4, Rng};
+use super::super::{ChainWorkspace, FreeArm};
+use super::{random_chain, random_state, rk4, Rng, ALGORITHMS};
 use crate::driver::{integrate_fixed, Output};
 use crate::registry::find;
 use crate::system::OdeSystem;
@@ -14,7 +14,7 @@ fn rhs_is_rates_then_forward_dynamics() {
     let chain = random_chain(&mut rng, n);
     let (theta, dtheta, tau) = random_state(&mut rng, n);
     let y = [theta.clone(), dtheta.clone()].concat();
-    for alg in [Algorithm::ArticulatedBody, Algorithm::MassMatrix] {
+    for alg in ALGORITHMS {
         let mut arm = FreeArm::new(chain.clone(), tau.clone()).unwrap().with_algorithm(alg);
         assert_eq!(arm.dim(), 2 * n);
         assert_eq!(arm.tau(), &tau[..]);

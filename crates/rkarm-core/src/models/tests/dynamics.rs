@@ -5,8 +5,8 @@
 
 use num_dual::Dual64;
 
-use super::super::{Algorithm, ChainWorkspace};
-use super::{matvec, random_chain, random_state, rel_err, Rng};
+use super::super::ChainWorkspace;
+use super::{matvec, random_chain, random_state, rel_err, Rng, ALGORITHMS};
 
 /// Cholesky pivots of a symmetric matrix (written here, independent of the crate's).
 fn cholesky_pivots(a: &[f64], n: usize) -> Vec<f64> {
@@ -182,7 +182,7 @@ fn power_balance_de_dt_equals_tau_dot_dtheta() {
     // Along the dynamics, dE/dt = tau . theta' exactly: E evaluated on
     // (theta + eps theta', theta' + eps theta'') gives dE/dt as its eps part.
     let mut rng = Rng::new(8);
-    for alg in [Algorithm::ArticulatedBody, Algorithm::MassMatrix] {
+    for alg in ALGORITHMS {
         for n in [1, 2, 4, 9] {
             let chain = random_chain(&mut rng, n);
             let (theta, dtheta, tau) = random_state(&mut rng, n);

@@ -1,8 +1,8 @@
 //! Energy: the free arm conserves E up to the integrator's O(h^4); the
 //! paper's printed inertia matrix (S_min(k,q) instead of S_max(k,q)) does not.
 
-use super::super::{Algorithm, FreeArm, PlanarChain};
-use super::{rk4, Rng};
+use super::super::{FreeArm, PlanarChain};
+use super::{rk4, Rng, ALGORITHMS};
 use crate::error::Result;
 use crate::system::OdeSystem;
 
@@ -31,7 +31,7 @@ fn test_chain() -> (PlanarChain, Vec<f64>) {
 fn free_arm_conserves_energy_to_fourth_order() {
     let (chain, y0) = test_chain();
     let hs = [0.01, 0.005, 0.0025, 0.00125];
-    for alg in [Algorithm::ArticulatedBody, Algorithm::MassMatrix] {
+    for alg in ALGORITHMS {
         let mut arm = FreeArm::unactuated(chain.clone()).with_algorithm(alg);
         let d: Vec<f64> =
             hs.iter().map(|&h| drift(&mut arm, &y0, h, 2.0, |t, w| chain.energy(t, w).unwrap())).collect();

@@ -3,6 +3,7 @@
 use super::super::{
     absolute_to_relative, torque_relative_to_absolute, Algorithm, ChainWorkspace, FreeArm, Linearizer, PlanarChain,
 };
+use super::ALGORITHMS;
 use crate::error::CoreError;
 use crate::system::OdeSystem;
 
@@ -40,7 +41,7 @@ fn wrong_slice_lengths_are_rejected() {
     let (two, three) = ([0.1, 0.2], [0.1, 0.2, 0.3]);
     let mut out2 = [0.0; 2];
     let mut out3 = [0.0; 3];
-    for alg in [Algorithm::ArticulatedBody, Algorithm::MassMatrix] {
+    for alg in ALGORITHMS {
         assert_eq!(arg_of(chain.forward_dynamics(&three, &two, &two, &mut out2, alg, &mut ws)), "theta");
         assert_eq!(arg_of(chain.forward_dynamics(&two, &three, &two, &mut out2, alg, &mut ws)), "dtheta");
         assert_eq!(arg_of(chain.forward_dynamics(&two, &two, &three, &mut out2, alg, &mut ws)), "tau");

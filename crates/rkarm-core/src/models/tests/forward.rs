@@ -4,9 +4,7 @@
 use num_dual::Dual64;
 
 use super::super::{Algorithm, ChainWorkspace, PlanarChain};
-use super::{random_chain, random_state, rel_err, Rng};
-
-const BOTH: [Algorithm; 2] = [Algorithm::ArticulatedBody, Algorithm::MassMatrix];
+use super::{random_chain, random_state, rel_err, Rng, ALGORITHMS};
 
 fn forward(chain: &PlanarChain, theta: &[f64], dtheta: &[f64], tau: &[f64], alg: Algorithm) -> Vec<f64> {
     let n = chain.n();
@@ -18,7 +16,7 @@ fn forward(chain: &PlanarChain, theta: &[f64], dtheta: &[f64], tau: &[f64], alg:
 #[test]
 fn inverse_dynamics_undoes_forward_dynamics() {
     let mut rng = Rng::new(11);
-    for alg in BOTH {
+    for alg in ALGORITHMS {
         for n in [1, 2, 3, 6, 50, 200] {
             for _ in 0..3 {
                 let chain = random_chain(&mut rng, n);
@@ -53,10 +51,53 @@ fn articulated_body_agrees_with_cholesky_up_to_n_500() {
     }
 }
 
+/// The two-link closed forms (`Auto` at n = 2) against the recursions and
+/// Cholesky. Every fourth case is the pose the closed form's det M was
+/// chosen for: a light inner mass (m_1 = 1e-6 m_2) with the links nearly
+/// aligned, where M_11 M_22 - M_12^2 cancels to about 1e-6 of its terms and
+/// the solution is ill-conditioned, so the routes agree only to about 1e-10
+/// (tests/test_models.py compares all three with 60-digit arithmetic there:
+/// the closed form is the accurate one).
+#[test]
+fn two_link_closed_forms_agree_with_the_recursions() {
+    let mut rng = Rng::new(15);
+    for case in 0..400 {
+        let (mut chain, (mut theta, dtheta, tau)) = (random_chain(&mut rng, 2), random_state(&mut rng, 2));
+        let ill = case % 4 == 0;
+        if ill {
+            chain = PlanarChain::new(vec![1e-6, 1.0], chain.lengths().to_vec()).unwrap();
+            theta[1] = theta[0] + rng.uniform(-1e-3, 1e-3);
+        }
+        let closed = forward(&chain, &theta, &dtheta, &tau, Algorithm::Auto);
+        let recursion = forward(&chain, &theta, &dtheta, &tau, Algorithm::ArticulatedBody);
+        let dense = forward(&chain, &theta, &dtheta, &tau, Algorithm::MassMatrix);
+        let tol = if ill { 1e-8 } else { 1e-12 };
+        for (other, name) in [(&recursion, "articulated body"), (&dense, "Cholesky")] {
+            let err = rel_err(&closed, other, 0.0);
+            assert!(err < tol, "case {case}: closed form vs {name} {err:e}");
+        }
+
+        // inverse dynamics (well conditioned at any pose) at moderate accelerations
+        let mut ws = ChainWorkspace::new(2);
+        ws.load_trig(&theta);
+        let ddtheta = rng.vec(2, -3.0, 3.0);
+        let (mut by_form, mut by_recursion, mut acc) = ([0.0; 2], [0.0; 2], [[0.0; 2]; 2]);
+        chain.two_link_inverse(&ws.trig, &dtheta, &ddtheta, &mut by_form);
+        chain.newton_euler_loaded(&ws.trig, &dtheta, &ddtheta, &mut by_recursion, &mut acc);
+        let err = rel_err(&by_form, &by_recursion, 1.0);
+        assert!(err < 1e-13, "case {case}: inverse closed form vs Newton-Euler {err:e}");
+        if !ill {
+            // the round trip ID(FD(tau)) = tau
+            chain.two_link_inverse(&ws.trig, &dtheta, &closed, &mut by_form);
+            assert!(rel_err(&by_form, &tau, 1.0) < 1e-12, "case {case}: {by_form:?} vs {tau:?}");
+        }
+    }
+}
+
 #[test]
 fn dual_numbers_carry_the_same_values() {
     let mut rng = Rng::new(13);
-    for alg in BOTH {
+    for alg in ALGORITHMS {
         let n = 7;
         let chain = random_chain(&mut rng, n);
         let (theta, dtheta, tau) = random_state(&mut rng, n);
@@ -74,7 +115,7 @@ fn dual_numbers_carry_the_same_values() {
 fn workspace_is_reusable_and_resizes() {
     let mut rng = Rng::new(14);
     let mut ws = ChainWorkspace::new(3);
-    for alg in BOTH {
+    for alg in ALGORITHMS {
         for n in [5, 2, 5] {
             let chain = random_chain(&mut rng, n);
             let (theta, dtheta, tau) = random_state(&mut rng, n);
@@ -92,7 +133,7 @@ fn workspace_is_reusable_and_resizes() {
 #[test]
 fn gravity_torque_holds_any_pose_and_hanging_chain_rests() {
     let mut rng = Rng::new(15);
-    for alg in BOTH {
+    for alg in ALGORITHMS {
         let n = 6;
         let chain = random_chain(&mut rng, n);
         let (theta, _, _) = random_state(&mut rng, n);

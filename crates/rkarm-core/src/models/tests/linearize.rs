@@ -2,7 +2,7 @@
 //! finite differences of the f64 dynamics.
 
 use super::super::{Algorithm, ChainWorkspace, Linearizer, PlanarChain};
-use super::{random_chain, random_state, rel_err, Rng};
+use super::{random_chain, random_state, rel_err, Rng, ALGORITHMS};
 
 /// f(y, tau) in f64.
 fn f(chain: &PlanarChain, y: &[f64], tau: &[f64]) -> Vec<f64> {
@@ -33,7 +33,7 @@ fn random_point(rng: &mut Rng, n: usize) -> (PlanarChain, Vec<f64>, Vec<f64>) {
 #[test]
 fn jvp_matches_central_differences() {
     let mut rng = Rng::new(51);
-    for alg in [Algorithm::ArticulatedBody, Algorithm::MassMatrix] {
+    for alg in ALGORITHMS {
         for n in [1, 2, 3, 6, 20] {
             let (chain, y, tau) = random_point(&mut rng, n);
             let (dy, dtau) = (rng.vec(2 * n, -1.0, 1.0), rng.vec(n, -1.0, 1.0));
@@ -106,7 +106,7 @@ fn both_algorithms_give_the_same_derivatives() {
     let (chain, y, tau) = random_point(&mut rng, n);
     let dy = rng.vec(2 * n, -1.0, 1.0);
     let mut out = Vec::new();
-    for alg in [Algorithm::ArticulatedBody, Algorithm::MassMatrix] {
+    for alg in ALGORITHMS {
         let (mut fy, mut jv) = (vec![0.0; 2 * n], vec![0.0; 2 * n]);
         Linearizer::with_algorithm(chain.clone(), alg).jvp(&y, &tau, &dy, None, &mut fy, &mut jv).unwrap();
         out.push(jv);

@@ -12,8 +12,11 @@ mod linearize;
 mod pendulum;
 mod timing;
 
-use super::PlanarChain;
+use super::{Algorithm, PlanarChain};
 use crate::system::OdeSystem;
+
+/// Every forward-dynamics algorithm (at n = 2, `Auto` is the closed form, the others are not).
+pub(super) const ALGORITHMS: [Algorithm; 3] = [Algorithm::Auto, Algorithm::ArticulatedBody, Algorithm::MassMatrix];
 
 /// SplitMix64: a small, seeded, reproducible generator.
 pub(super) struct Rng(u64);

@@ -4,6 +4,7 @@
 
 use super::super::{Algorithm, ChainWorkspace, PlanarChain};
 use super::Rng;
+use super::ALGORITHMS;
 use std::f64::consts::FRAC_PI_2;
 
 struct Textbook {
@@ -74,7 +75,7 @@ fn two_links_match_the_textbook_double_pendulum() {
             assert!((g[i] - g_tb[i]).abs() < 1e-11, "G[{i}]: {} vs {}", g[i], g_tb[i]);
         }
         let expect = tb.accelerations(p1, p2, w1, w2);
-        for alg in [Algorithm::ArticulatedBody, Algorithm::MassMatrix] {
+        for alg in ALGORITHMS {
             let mut dd = [0.0; 2];
             chain.forward_dynamics(&theta, &dtheta, &[0.0, 0.0], &mut dd, alg, &mut ws).unwrap();
             for i in 0..2 {

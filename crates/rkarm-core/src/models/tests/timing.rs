@@ -1,4 +1,4 @@
-//! Cost per forward-dynamics call of both algorithms. Not a correctness test:
+//! Cost per forward-dynamics call of each algorithm. Not a correctness test:
 //! `#[ignore]`d, run it in release with
 //! `cargo test --release -p rkarm-core models::tests::timing -- --ignored --nocapture`.
 
@@ -28,14 +28,14 @@ fn ns_per_call(mut call: impl FnMut(), budget_ms: f64) -> f64 {
 #[ignore = "timing, not a test: run in release with --ignored --nocapture"]
 fn timing_forward_dynamics() {
     let mut rng = Rng::new(71);
-    println!("{:>6} {:>16} {:>16}", "n", "ArticulatedBody", "MassMatrix");
+    println!("{:>6} {:>16} {:>16} {:>16}", "n", "Auto", "ArticulatedBody", "MassMatrix");
     for n in [1, 2, 3, 4, 6, 10, 50, 200, 1000] {
         let chain = random_chain(&mut rng, n);
         let (theta, dtheta, tau) = random_state(&mut rng, n);
         let mut ws = ChainWorkspace::new(n);
         let mut dd = vec![0.0; n];
-        let mut t = [0.0; 2];
-        for (i, alg) in [Algorithm::ArticulatedBody, Algorithm::MassMatrix].into_iter().enumerate() {
+        let mut t = [0.0; 3];
+        for (i, alg) in [Algorithm::Auto, Algorithm::ArticulatedBody, Algorithm::MassMatrix].into_iter().enumerate() {
             t[i] = ns_per_call(
                 || {
                     chain
@@ -46,6 +46,6 @@ fn timing_forward_dynamics() {
                 400.0,
             );
         }
-        println!("{n:>6} {:>13.1} ns {:>13.1} ns", t[0], t[1]);
+        println!("{n:>6} {:>13.1} ns {:>13.1} ns {:>13.1} ns", t[0], t[1], t[2]);
     }
 }

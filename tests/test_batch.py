@@ -49,6 +49,54 @@ def test_batch_of_initial_states_and_masses_and_a_diverging_run() -> None:
     assert res.best("steady_state_error") in (0, 1)
 
 
+def _sliding_mode(tmp_path) -> rkarm.Scenario:  # type: ignore[no-untyped-def]
+    text = (rkarm.scenarios.HERE / "two-link-computed-torque.toml").read_text()
+    gains = 'law = "computed-torque"\nkp = [100.0, 100.0]\nkd = [20.0, 20.0]'
+    text = text.replace(gains, 'law = "sliding-mode"\nlambda = 8.0\nk = 30.0\nphi = 0.05')
+    assert "sliding-mode" in text
+    (tmp_path / "smc.toml").write_text(text.replace("t_span = [0.0, 10.0]", "t_span = [0.0, 1.0]"))
+    return rkarm.load_scenario(tmp_path / "smc.toml")
+
+
+def test_gain_studies_take_a_lean_path_with_the_same_results_and_errors(tmp_path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """Overrides of the law's gains alone ({key: values}) are copied into the base's core loop without a
+    scenario per run; the same runs given as a list of dicts take the general path. Both must agree
+    bit for bit (scalars broadcast to every joint as in a scenario file), and bad values must fail the
+    same way (the lean path hands them to the general one)."""
+    two = rkarm.load_scenario("two-link-computed-torque").with_overrides({"simulation.t_span": [0.0, 1.0]})
+    cases = [
+        (two, {"controller.kp": [50.0, [60.0, 70.0], 80], "controller.ki": np.array([0.0, 1.0, 2.0])}),
+        (_sliding_mode(tmp_path), {"controller.phi": [0.0, 0.05, 0.2], "controller.k": [[20, 25], [30, 35], [40, 40]]}),
+    ]
+    general_path = rkarm.batch._scenario_runs
+    calls: list[int] = []
+    monkeypatch.setattr(rkarm.batch, "_scenario_runs", lambda *a: calls.append(1) or general_path(*a))
+    for base, gains in cases:
+        as_list = [{k: v[i] for k, v in gains.items()} for i in range(3)]
+        lean = rkarm.simulate_batch(base, gains)
+        assert not calls, "the gain overrides did not take the lean path"
+        general = rkarm.simulate_batch(base, as_list)
+        assert calls == [1]
+        calls.clear()
+        np.testing.assert_array_equal(lean.final_state, general.final_state)
+        for name in rkarm.simulation.METRIC_NAMES:
+            np.testing.assert_array_equal(lean.metrics[name], general.metrics[name])
+        assert lean.overrides == general.overrides
+        one = rkarm.simulate(base.with_overrides(as_list[1]))
+        np.testing.assert_array_equal(lean.final_theta[1], one.theta[-1])
+    bad = [
+        ({"controller.kp": [np.nan, 1.0]}, InvalidArgumentError, "entries must be finite"),
+        ({"controller.kp": [[1.0, 2.0, 3.0], [1.0, 2.0, 3.0]]}, rkarm.scenarios.ScenarioError, "has 3 entries"),
+        ({"controller.kp": [True, False]}, rkarm.scenarios.ScenarioError, "must be a number or a list"),
+        ({"controller.lambda": [1.0, 2.0]}, rkarm.scenarios.ScenarioError, "does not belong to the law"),
+    ]
+    for overrides, error, match in bad:
+        with pytest.raises(error, match=match):
+            rkarm.simulate_batch(two, overrides)
+    with pytest.raises(InvalidArgumentError, match=r"controller\.phi: entry 0 is -1"):
+        rkarm.simulate_batch(_sliding_mode(tmp_path), {"controller.phi": [-1.0, 0.1]})
+
+
 def test_batch_errors() -> None:
     with pytest.raises(InvalidArgumentError, match="same number of values"):
         rkarm.simulate_batch(BASE, {"controller.kp": GAINS, "controller.kd": [1.0]})

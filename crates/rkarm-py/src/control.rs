@@ -102,6 +102,37 @@ impl CoreClosedLoop {
         })
     }
 
+    /// One copy of this loop per row of the gain arrays: `gains` maps gain
+    /// names of its law to arrays of shape (N, n) (row r: run r's vector);
+    /// the other gains stay this loop's. A batch's gain sets, without a
+    /// scenario per run.
+    fn with_gains(&self, py: Python<'_>, gains: HashMap<String, PyReadonlyArray2<'_, f64>>) -> PyResult<Vec<Self>> {
+        guarded(py, || {
+            let n = self.inner.n();
+            let runs = gains.values().next().map_or(0, |a| a.shape()[0]);
+            for (name, a) in &gains {
+                if a.shape() != [runs, n] {
+                    return Err(rkarm_error(
+                        py,
+                        "ShapeError",
+                        format!("controller.{name}: expected shape ({runs}, {n}) (runs x joints), got {:?}", a.shape()),
+                    ));
+                }
+            }
+            let arrays: Vec<(&String, numpy::ndarray::ArrayView2<'_, f64>)> =
+                gains.iter().map(|(name, a)| (name, a.as_array())).collect();
+            (0..runs)
+                .map(|r| {
+                    let mut law = self.inner.controller().law.clone();
+                    for (name, a) in &arrays {
+                        law.set_gain(name, a.row(r).to_vec()).map_err(|e| to_py(py, e))?;
+                    }
+                    Ok(CoreClosedLoop { inner: self.inner.with_law(law).map_err(|e| to_py(py, e))? })
+                })
+                .collect()
+        })
+    }
+
     #[getter]
     fn dim(&self) -> usize {
         3 * self.inner.n()

@@ -44,6 +44,32 @@ impl<T> Law<T> {
         }
     }
 
+    /// Replace the gain vector `name` (`kp`, `kd`, `ki`; `lambda`, `k`, `phi`
+    /// for sliding mode); an error names the law's gains if it has no such
+    /// one. The values are checked where every law is: [`Controller::validate`].
+    pub fn set_gain(&mut self, name: &str, values: Vec<T>) -> Result<()> {
+        let kind = self.name();
+        let slot = match (self, name) {
+            (Law::PaperPid { kp, .. } | Law::Pid { kp, .. } | Law::ComputedTorque { kp, .. }, "kp") => kp,
+            (Law::PaperPid { kd, .. } | Law::Pid { kd, .. } | Law::ComputedTorque { kd, .. }, "kd") => kd,
+            (Law::PaperPid { ki, .. } | Law::Pid { ki, .. } | Law::ComputedTorque { ki, .. }, "ki") => ki,
+            (Law::PdGravity { kp, .. }, "kp") => kp,
+            (Law::PdGravity { kd, .. }, "kd") => kd,
+            (Law::SlidingMode { lambda, .. }, "lambda") => lambda,
+            (Law::SlidingMode { k, .. }, "k") => k,
+            (Law::SlidingMode { phi, .. }, "phi") => phi,
+            (law, _) => {
+                let names: Vec<&str> = law.gains().iter().map(|(full, _)| &full["controller.".len()..]).collect();
+                return Err(CoreError::invalid(
+                    &format!("controller.{name}"),
+                    format!("the law '{kind}' has no such gain; its gains are {}", names.join(", ")),
+                ));
+            }
+        };
+        *slot = values;
+        Ok(())
+    }
+
     fn gains(&self) -> Vec<(&'static str, &[T])> {
         match self {
             Law::PaperPid { kp, kd, ki } | Law::Pid { kp, kd, ki } | Law::ComputedTorque { kp, kd, ki } => {

@@ -49,7 +49,8 @@ impl<T: Real> LoopCore<T> {
             scratch: LawScratch::new(n),
             ws: ChainWorkspace::new(n),
             tau: vec![T::splat(0.0); n],
-            tau_hat: vec![T::splat(0.0); n],
+            // NaN unless the paper's PID, the only law that writes it
+            tau_hat: vec![T::splat(f64::NAN); n],
         }
     }
 

@@ -143,12 +143,7 @@ pub(crate) fn run_pack_at(
     u0.resize(width, u0[runs - 1].clone());
     #[cfg(target_arch = "x86_64")]
     {
-        let mut done = match width {
-            // SAFETY: supported(width) found AVX-512F/DQ/VL and FMA
-            AVX512_PACK => unsafe { run_pack_avx512(plan, &loops, &u0, abort) },
-            // SAFETY: supported(width) found AVX2 and FMA
-            _ => unsafe { run_pack_avx2(plan, &loops, &u0, abort) },
-        }?;
+        let mut done = kernel(width, plan, &loops, &u0, abort)?;
         done.truncate(runs);
         Some(done)
     }
@@ -159,31 +154,83 @@ pub(crate) fn run_pack_at(
     }
 }
 
+/// The kernels, one per instruction set and number of links: fixed at compile
+/// time for the papers' two-link arm, so that the per-joint loops unroll and
+/// lose their bounds checks (2-link computed torque: about 8 % faster per
+/// step), a run-time count otherwise. (Each fixed count is another copy of the
+/// kernel to compile, about a minute of the release build.)
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
-unsafe fn run_pack_avx512(
+fn kernel(
+    width: usize,
     plan: &PackPlan<'_>,
     loops: &[ClosedLoop],
     u0: &[Vec<f64>],
     abort: &AtomicBool,
 ) -> Option<Vec<BatchRun>> {
-    step_pack::<AVX512_PACK>(plan, Pack::new(loops.try_into().ok()?)?, u0, abort)
+    let n = loops[0].n();
+    match (width, n) {
+        // SAFETY (all four): supported(width) found AVX-512F/DQ/VL and FMA, or AVX2 and FMA
+        (AVX512_PACK, 2) => unsafe { run_pack_avx512(plan, loops.try_into().ok()?, u0, abort, Links::<2>) },
+        (AVX512_PACK, _) => unsafe { run_pack_avx512(plan, loops.try_into().ok()?, u0, abort, AnyLinks(n)) },
+        (_, 2) => unsafe { run_pack_avx2(plan, loops.try_into().ok()?, u0, abort, Links::<2>) },
+        _ => unsafe { run_pack_avx2(plan, loops.try_into().ok()?, u0, abort, AnyLinks(n)) },
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
+unsafe fn run_pack_avx512<L: LinkCount>(
+    plan: &PackPlan<'_>,
+    loops: &[ClosedLoop; AVX512_PACK],
+    u0: &[Vec<f64>],
+    abort: &AtomicBool,
+    links: L,
+) -> Option<Vec<BatchRun>> {
+    step_pack(plan, Pack::new(loops, links)?, u0, abort)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn run_pack_avx2(
+unsafe fn run_pack_avx2<L: LinkCount>(
     plan: &PackPlan<'_>,
-    loops: &[ClosedLoop],
+    loops: &[ClosedLoop; AVX2_PACK],
     u0: &[Vec<f64>],
     abort: &AtomicBool,
+    links: L,
 ) -> Option<Vec<BatchRun>> {
-    step_pack::<AVX2_PACK>(plan, Pack::new(loops.try_into().ok()?)?, u0, abort)
+    step_pack(plan, Pack::new(loops, links)?, u0, abort)
+}
+
+/// A pack's number of links: a constant ([`Links`]) or a run-time value ([`AnyLinks`]).
+trait LinkCount: Copy {
+    fn get(self) -> usize;
+}
+
+#[derive(Clone, Copy)]
+struct Links<const L: usize>;
+
+impl<const L: usize> LinkCount for Links<L> {
+    #[inline(always)]
+    fn get(self) -> usize {
+        L
+    }
+}
+
+#[derive(Clone, Copy)]
+struct AnyLinks(usize);
+
+impl LinkCount for AnyLinks {
+    #[inline(always)]
+    fn get(self) -> usize {
+        self.0
+    }
 }
 
 /// N closed loops as one: shared plant and model, the laws in lanes.
-struct Pack<'a, const N: usize> {
+struct Pack<'a, const N: usize, L> {
     loops: &'a [ClosedLoop; N],
+    /// The number of links, every run's.
+    links: L,
     core: LoopCore<Lanes<N>>,
     /// Every run follows the same reference (evaluated once per stage).
     shared_reference: bool,
@@ -193,12 +240,13 @@ struct Pack<'a, const N: usize> {
     loaded_at: f64,
 }
 
-impl<'a, const N: usize> Pack<'a, N> {
+impl<'a, const N: usize, L: LinkCount> Pack<'a, N, L> {
     /// None unless the runs can share a pack (see the module docs).
-    fn new(loops: &'a [ClosedLoop; N]) -> Option<Pack<'a, N>> {
+    fn new(loops: &'a [ClosedLoop; N], links: L) -> Option<Pack<'a, N, L>> {
         let first = &loops[0];
         let fits = |l: &ClosedLoop| {
-            l.plant() == first.plant()
+            l.n() == links.get()
+                && l.plant() == first.plant()
                 && l.model() == first.model()
                 && l.max_rate() == first.max_rate()
                 && l.fast_paper_pid() == first.fast_paper_pid()
@@ -219,11 +267,12 @@ impl<'a, const N: usize> Pack<'a, N> {
         let reference = |r: usize| &loops[r].controller().reference;
         let shared_reference = (1..N).all(|r| reference(r) == reference(0));
         let q = std::array::from_fn(|_| vec![0.0; n]);
-        Some(Pack { loops, core, shared_reference, q, loaded_at: f64::NAN })
+        Some(Pack { loops, links, core, shared_reference, q, loaded_at: f64::NAN })
     }
 
+    #[inline(always)]
     fn n(&self) -> usize {
-        self.loops[0].n()
+        self.links.get()
     }
 
     fn reference(&self, r: usize) -> &Reference {
@@ -301,7 +350,7 @@ struct PackRecords<const N: usize> {
 }
 
 impl<const N: usize> PackRecords<N> {
-    fn new(pack: &Pack<'_, N>, picks: Option<Vec<u64>>) -> PackRecords<N> {
+    fn new<L: LinkCount>(pack: &Pack<'_, N, L>, picks: Option<Vec<u64>>) -> PackRecords<N> {
         let targets: [&[f64]; N] = std::array::from_fn(|r| pack.reference(r).final_value());
         let metrics = (0..pack.n()).map(|i| MetricsAccumulator::new(std::array::from_fn(|r| targets[r][i]))).collect();
         PackRecords { metrics, picks, next_pick: 0, picked: vec![(vec![], vec![], vec![]); N] }
@@ -330,9 +379,9 @@ impl<const N: usize> PackRecords<N> {
 /// stepper of [`crate::stepper::RkStepper`]: the same grid, stage sums and
 /// counts) over a pack, recording every step into the metrics.
 #[inline(always)]
-fn step_pack<const N: usize>(
+fn step_pack<const N: usize, L: LinkCount>(
     plan: &PackPlan<'_>,
-    mut pack: Pack<'_, N>,
+    mut pack: Pack<'_, N, L>,
     u0: &[Vec<f64>],
     abort: &AtomicBool,
 ) -> Option<Vec<BatchRun>> {
@@ -433,19 +482,19 @@ fn all_within<const N: usize>(v: &[Lanes<N>], bound: f64) -> bool {
 #[inline(always)]
 fn combine<const N: usize>(out: &mut [Lanes<N>], y: &[Lanes<N>], h: f64, w: &[f64], k: &[Lanes<N>]) {
     let dim = y.len();
-    let mut started = false;
-    for (j, &wj) in w.iter().enumerate() {
-        if wj != 0.0 {
-            let hw = h * wj;
-            let kj = &k[j * dim..(j + 1) * dim];
-            // the first term writes y + hw k_j (no copy of y first): the same additions
-            for ((o, yi), kji) in out.iter_mut().zip(y).zip(kj) {
-                *o = if started { *o } else { *yi } + *kji * hw;
-            }
-            started = true;
-        }
-    }
-    if !started {
+    let mut terms =
+        w.iter().enumerate().filter(|(_, &wj)| wj != 0.0).map(|(j, &wj)| (&k[j * dim..(j + 1) * dim], h * wj));
+    let Some((k_first, hw)) = terms.next() else {
         out.copy_from_slice(y);
+        return;
+    };
+    // the first term writes y + hw k_j (no copy of y first): the same additions
+    for ((o, yi), kji) in out.iter_mut().zip(y).zip(k_first) {
+        *o = *yi + *kji * hw;
+    }
+    for (kj, hw) in terms {
+        for (o, kji) in out.iter_mut().zip(kj) {
+            *o += *kji * hw;
+        }
     }
 }

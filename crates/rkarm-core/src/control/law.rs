@@ -196,7 +196,7 @@ impl Law {
 
 impl<T: Real> Law<T> {
     /// The law's torque tau (before limits) and, for the paper's PID,
-    /// tau_hat (NaN for the other laws), at (x, theta, theta') with the
+    /// tau_hat (left as it is by the other laws), at (x, theta, theta') with the
     /// reference at t in `s` and `trig[k] = [cos, sin] theta_k`, using the
     /// controller's `model`. Every slice has length n.
     // the laws index gains, reference and state together: plain index loops read best
@@ -214,7 +214,6 @@ impl<T: Real> Law<T> {
         s: &mut LawScratch<T>,
     ) {
         let n = theta.len();
-        tau_hat.fill(T::splat(f64::NAN));
         match self {
             Law::PaperPid { .. } => {
                 self.torque_hat(x, theta, dtheta, tau_hat, s);

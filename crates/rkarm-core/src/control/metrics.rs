@@ -124,7 +124,11 @@ impl<const N: usize> MetricsAccumulator<N> {
             }
             for (crossing, level) in self.crossings.iter_mut().zip(RISE_LEVELS) {
                 // rare (once per lane and level): test all lanes, then interpolate
-                if (0..N).any(|r| crossing[r].is_nan() && p[r] >= level) {
+                let mut crossed = [false; N];
+                for r in 0..N {
+                    crossed[r] = crossing[r].is_nan() && p[r] >= level;
+                }
+                if crossed.contains(&true) {
                     for r in 0..N {
                         let pp = self.prev_p[r];
                         if crossing[r].is_nan() && p[r] >= level {

@@ -184,11 +184,12 @@ fn a_batch_equals_its_runs_one_by_one() {
 }
 
 /// Every law kind, limits on some runs only, per-run quintic paths, an FSAL
-/// tableau, records on the grid: a pack (runs in SIMD lanes) gives each run's
-/// one-by-one result bit for bit. The reference is the single-run path.
+/// tableau, records on the grid, on a three-link arm and on a two-link one (a
+/// kernel of its own, with the closed-form dynamics): a pack (runs in SIMD
+/// lanes) gives each run's one-by-one result bit for bit. The reference is
+/// the single-run path.
 #[test]
 fn packs_equal_their_runs_one_by_one_for_every_law() {
-    use std::sync::atomic::{AtomicBool, AtomicUsize};
     let width = lanes::lane_width();
     if width == 0 {
         eprintln!("no SIMD pack kernel on this processor: packs are not used, nothing to compare");
@@ -196,26 +197,37 @@ fn packs_equal_their_runs_one_by_one_for_every_law() {
     }
     // one short of a full pack: the pack is padded, the padding dropped
     let runs = width - 1;
-    let gain = |r: usize, base: f64| vec![base * (1.0 + 0.15 * r as f64), base, base * 0.5];
+    for links in [3, 2] {
+        packs_equal_their_runs(links, runs);
+    }
+}
+
+fn packs_equal_their_runs(links: usize, runs: usize) {
+    use std::sync::atomic::{AtomicBool, AtomicUsize};
+    let first = |v: Vec<f64>| v[..links].to_vec();
+    let arm = PlanarChain::new(vec![1.0; links], first(vec![2.0, 1.0, 1.0])).unwrap();
+    let start = first(u0());
+    let u0 = || [vec![0.0; links], start.clone(), vec![0.0; links]].concat();
+    let gain = |r: usize, base: f64| first(vec![base * (1.0 + 0.15 * r as f64), base, base * 0.5]);
     let law = |kind: usize, r: usize| match kind {
         0 => Law::PaperPid { kp: gain(r, 30.0), kd: gain(r, 10.0), ki: gain(r, 5.0) },
         1 => Law::Pid { kp: gain(r, 60.0), kd: gain(r, 20.0), ki: gain(r, 1.0) },
         2 => Law::PdGravity { kp: gain(r, 60.0), kd: gain(r, 20.0) },
         3 => Law::ComputedTorque { kp: gain(r, 100.0), kd: gain(r, 20.0), ki: gain(r, 0.0) },
-        _ => Law::SlidingMode { lambda: gain(r, 5.0), k: gain(r, 4.0), phi: vec![0.1, 0.0, 0.05] },
+        _ => Law::SlidingMode { lambda: gain(r, 5.0), k: gain(r, 4.0), phi: first(vec![0.1, 0.0, 0.05]) },
     };
     let dopri = Scheme::Tableau(Tableau::from_spec(find("DOPRI5").unwrap()));
     for kind in 0..5 {
         for (scheme, limited) in [(rk4(), false), (rk4(), true), (dopri.clone(), kind == 3)] {
             let loops: Vec<ClosedLoop> = (0..runs)
                 .map(|r| {
-                    let to = vec![HALF_PI - 0.1 * r as f64, 0.2, 0.0];
-                    let reference = Reference::Quintic { from: vec![-HALF_PI; 3], to, t0: 0.0, duration: 1.0 };
+                    let to = first(vec![HALF_PI - 0.1 * r as f64, 0.2, 0.0]);
+                    let reference = Reference::Quintic { from: vec![-HALF_PI; links], to, t0: 0.0, duration: 1.0 };
                     let mut c = Controller::new(law(kind, r), reference);
                     if limited && r % 2 == 0 {
-                        c.torque_limit = Some(vec![40.0, 15.0, 5.0]);
+                        c.torque_limit = Some(first(vec![40.0, 15.0, 5.0]));
                     }
-                    ClosedLoop::new(three_link(), c).unwrap()
+                    ClosedLoop::new(arm.clone(), c).unwrap()
                 })
                 .collect();
             let u0s = vec![u0(); runs];
@@ -231,13 +243,14 @@ fn packs_equal_their_runs_one_by_one_for_every_law() {
                 let packed = lanes::run_pack_at(w, &plan, &loops[..runs], &u0s[..runs], &abort);
                 if !(kind == 0 && limited) {
                     // (the paper's PID with limits on some runs only mixes the fast path with the general one)
-                    results.push(packed.unwrap_or_else(|| panic!("law {kind}, limited {limited}: no pack of {w}")));
+                    let what = format!("{links} links, law {kind}, limited {limited}: no pack of {w}");
+                    results.push(packed.unwrap_or_else(|| panic!("{what}")));
                 }
             }
             for (r, (sys, run)) in results.iter().flat_map(|b| loops.iter().zip(b)).enumerate() {
                 let mut one = sys.clone();
                 let every = simulate(&scheme, &mut one, (0.0, 1.5), &u0(), &stepping, None, &mut || true).unwrap();
-                let what = format!("law {kind}, limited {limited}, run {r}");
+                let what = format!("{links} links, law {kind}, limited {limited}, run {r}");
                 assert_eq!(run.status, Status::Finished, "{what}: {}", run.message);
                 assert_eq!(
                     run.u_end.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
@@ -253,8 +266,8 @@ fn packs_equal_their_runs_one_by_one_for_every_law() {
                 let rows = |v: &[f64], w: usize| {
                     picked.iter().flat_map(|&k| v[w * k..w * (k + 1)].to_vec()).collect::<Vec<_>>()
                 };
-                assert_eq!(u, &rows(&every.u, 9), "{what}");
-                assert_eq!(tau, &rows(&every.tau, 3), "{what}");
+                assert_eq!(u, &rows(&every.u, 3 * links), "{what}");
+                assert_eq!(tau, &rows(&every.tau, links), "{what}");
             }
         }
     }

@@ -97,6 +97,21 @@ def test_gain_studies_take_a_lean_path_with_the_same_results_and_errors(tmp_path
         rkarm.simulate_batch(_sliding_mode(tmp_path), {"controller.phi": [-1.0, 0.1]})
 
 
+def test_simulate_and_batches_read_the_stepping_arguments_alike() -> None:
+    """h fixes the step; rtol or atol, either alone, makes the run adaptive (the other tolerance the
+    scenario's); neither keeps the scenario's own stepping. simulate and simulate_batch agree on each."""
+    base = BASE.with_overrides({"simulation.t_span": [0.0, 1.0]})
+    steps = {}
+    for name, kwargs in {"scenario": {}, "h": {"h": 0.005}, "atol": {"atol": 1e-8}, "rtol": {"rtol": 1e-5}}.items():
+        one = rkarm.simulate(base, **kwargs)  # type: ignore[arg-type]
+        batch = rkarm.simulate_batch(base, [{}], **kwargs)  # type: ignore[arg-type]
+        np.testing.assert_array_equal(batch.final_theta[0], one.theta[-1], err_msg=name)
+        assert batch.nsteps[0] == one.nsteps, name
+        steps[name] = one.nsteps
+    assert steps["scenario"] == 100 and steps["h"] == 200  # the scenario's h = 0.01, and h = 0.005
+    assert steps["atol"] not in (100, 200) and steps["rtol"] not in (100, 200)  # adaptive: other counts
+
+
 def test_batch_errors() -> None:
     with pytest.raises(InvalidArgumentError, match="same number of values"):
         rkarm.simulate_batch(BASE, {"controller.kp": GAINS, "controller.kd": [1.0]})

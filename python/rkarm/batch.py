@@ -32,7 +32,7 @@ from .errors import Interrupted, InvalidArgumentError
 from .methods import Method
 from .methods import method as find_method
 from .scenarios import Scenario, _fits
-from .simulation import METRIC_NAMES, adaptive_spec
+from .simulation import METRIC_NAMES, adaptive_spec, scenario_stepping
 
 __all__ = ["BatchResult", "simulate_batch"]
 
@@ -215,10 +215,8 @@ def simulate_batch(
     first, loops, u0 = _gain_runs(base, overrides, runs) or _scenario_runs(base, runs)
     n = first.n
     m = find_method(method or first.method)
-    step = h if h is not None else (first.h if rtol is None and atol is None else None)
-    adaptive = None
-    if step is None:
-        adaptive = adaptive_spec(first.rtol if rtol is None else rtol, first.atol if atol is None else atol, 3 * n)
+    step, rtol, atol = scenario_stepping(first, h, rtol, atol)
+    adaptive = None if step is not None else adaptive_spec(rtol, atol, 3 * n)
     te = None if t_eval is None else np.ascontiguousarray(t_eval, dtype=np.float64)
     t0, t1 = first.t_span
     call = _with_progress if progress else _plain_call

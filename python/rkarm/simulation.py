@@ -218,6 +218,20 @@ def adaptive_spec(
     return (r, a.tolist(), CONTROLLERS["hairer"], first_step, float(max_step), int(max_steps))
 
 
+def scenario_stepping(
+    sc: Scenario, h: float | None, rtol: float | None, atol: float | ArrayLike | None
+) -> tuple[float | None, float | None, float | ArrayLike | None]:
+    """(h, rtol, atol) of a run of ``sc`` given these overrides; h None means adaptive. A given ``h``
+    fixes the step; a given ``rtol`` or ``atol`` (either alone) makes the run adaptive, the other
+    tolerance taken from the scenario; with neither, the scenario's own stepping. Shared by
+    :func:`simulate` and :func:`rkarm.simulate_batch`, so that both read the same arguments alike."""
+    if h is not None:
+        return h, None, None
+    if rtol is None and atol is None:
+        return sc.h, sc.rtol, sc.atol
+    return None, sc.rtol if rtol is None else rtol, sc.atol if atol is None else atol
+
+
 def simulate(
     arm: PlanarChain | Scenario,
     controller: Controller | None = None,
@@ -253,7 +267,8 @@ def simulate(
     method : str or Method, default "RK4"
     h : float
         Fixed step. Without it the run is adaptive with ``rtol`` (default 1e-6) and
-        ``atol`` (default 1e-9).
+        ``atol`` (default 1e-9). With a scenario, ``h`` or a tolerance (``rtol`` or
+        ``atol``, either alone) replaces the scenario's stepping; otherwise its own is used.
     t_eval : array_like, optional
         Record only at these times (default: every step).
     progress : bool
@@ -286,8 +301,7 @@ def simulate(
         theta0 = sc.theta0 if theta0 is None else theta0
         dtheta0 = sc.dtheta0 if dtheta0 is None else dtheta0
         integral0 = sc.integral0 if integral0 is None else integral0
-        if h is None and rtol is None:
-            h, rtol, atol = sc.h, sc.rtol, sc.atol if atol is None else atol
+        h, rtol, atol = scenario_stepping(sc, h, rtol, atol)
         method = method or sc.method
         t_eval = sc.t_eval if t_eval is None else t_eval
         arm = sc.chain

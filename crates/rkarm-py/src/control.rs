@@ -2,7 +2,7 @@
 //! in Rust (GIL released), as a built-in system for `solve_ivp`, and the
 //! per-joint metrics of a recorded run.
 
-use crate::errors::{guarded, rkarm_error, to_py};
+use crate::errors::{guarded, interrupted_error, rkarm_error, to_py};
 use crate::methods::CoreMethod;
 use crate::models::CorePlanarChain;
 use crate::solve::{controller_from, poll_signals, states};
@@ -175,10 +175,9 @@ impl CoreClosedLoop {
                 .map_err(|e| to_py(py, e))?;
             let d = trajectory_dict(py, &traj)?;
             if traj.status == Some(Status::Interrupted) || interrupt.is_some() {
-                let cls = py.import("rkarm.errors")?.getattr("Interrupted")?;
                 let message =
                     format!("interrupted at t = {}; the trajectory so far is in the exception's .partial", traj.t_stop);
-                return Err(PyErr::from_value(cls.call1((message, d))?));
+                return Err(interrupted_error(py, message, d.into_any())?);
             }
             Ok(d)
         })
@@ -326,11 +325,10 @@ pub fn simulate_batch<'py>(
         }
         let d = batch_dict(py, &runs, n, ts.as_deref())?;
         if interrupt.is_some() {
-            let cls = py.import("rkarm.errors")?.getattr("Interrupted")?;
             let finished = runs.iter().filter(|r| r.status != Status::Interrupted).count();
             let message =
                 format!("interrupted: {finished} of {} runs finished; the results are in .partial", runs.len());
-            return Err(PyErr::from_value(cls.call1((message, d))?));
+            return Err(interrupted_error(py, message, d.into_any())?);
         }
         Ok(d)
     })

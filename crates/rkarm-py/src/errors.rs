@@ -16,6 +16,13 @@ pub fn rkarm_error(py: Python<'_>, class: &str, message: String) -> PyErr {
     }
 }
 
+/// `rkarm.errors.Interrupted(message)` carrying what was computed before the
+/// interrupt as `.partial` (a Ctrl-C loses nothing that was finished).
+pub fn interrupted_error<'py>(py: Python<'py>, message: String, partial: Bound<'py, PyAny>) -> PyResult<PyErr> {
+    let cls = py.import("rkarm.errors")?.getattr("Interrupted")?;
+    Ok(PyErr::from_value(cls.call1((message, partial))?))
+}
+
 pub fn to_py(py: Python<'_>, e: CoreError) -> PyErr {
     let class = match &e {
         CoreError::MethodFile { .. } => "MethodFileError",

@@ -1,7 +1,7 @@
 //! Integration for Python: fixed steps or adaptive, a Python callable or a
 //! built-in system (the latter with the GIL released, no Python per step).
 
-use crate::errors::{guarded, rkarm_error, to_py};
+use crate::errors::{guarded, interrupted_error, rkarm_error, to_py};
 use crate::methods::CoreMethod;
 use crate::systems::{with_concrete_system, Builtin, CoreSystem, Derivatives, PyCallable};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods};
@@ -272,9 +272,8 @@ fn finish<'py>(
 }
 
 fn interrupted<'py>(py: Python<'py>, sol: &Solution, d: Bound<'py, PyDict>) -> PyResult<PyErr> {
-    let cls = py.import("rkarm.errors")?.getattr("Interrupted")?;
     let message = format!("interrupted at t = {}; the result so far is in the exception's .partial", sol.t_stop);
-    Ok(PyErr::from_value(cls.call1((message, d))?))
+    interrupted_error(py, message, d.into_any())
 }
 
 /// Event functions written in Python: g(t, y, *args) -> float.

@@ -13,7 +13,8 @@ solve_ivp, in the same run. Not a test.
 Targets (issue 9): the first under 0.2 s on 2 threads; parallel efficiency on
 2 threads (T1 / (2 T2)) at least 85 %. The numpy peer integrates all runs at
 once with the same RK4 and the same model (closed-form M, c, G of the planar
-chain, batched linear solves); the SciPy loop runs a few runs with RK45 held at
+chain, batched linear solves), and once more with the two-link closed forms
+written out (the strongest numpy found); the SciPy loop runs a few runs with RK45 held at
 step h and is scaled to the batch (stated).
 """
 
@@ -43,11 +44,8 @@ def chain_terms(theta: np.ndarray, dtheta: np.ndarray, m: np.ndarray, l: np.ndar
     return M, c, G
 
 
-def two_link_ct_rhs(kp: np.ndarray, kd: np.ndarray, sc: rkarm.Scenario):  # type: ignore[no-untyped-def]
-    """Computed torque on the nominal model along the scenario's quintic, in numpy for B runs at once
-    (gains (B, 2)): f(t, u) with u of shape (B, 6) = [x, theta, theta'] as in rkarm."""
-    chain = sc.chain
-    m, lengths, g = chain.masses, chain.lengths, chain.g
+def quintic(sc: rkarm.Scenario):  # type: ignore[no-untyped-def]
+    """The scenario's quintic path: t -> (theta_d, theta_d', theta_d''), each of shape (n,)."""
     target = np.array(sc.controller.target)
     start = np.array(sc.theta0)
     duration = sc.controller.path.duration  # type: ignore[union-attr]
@@ -61,6 +59,17 @@ def two_link_ct_rhs(kp: np.ndarray, kd: np.ndarray, sc: rkarm.Scenario):  # type
         d = target - start
         return start + d * s, d * ds / duration, d * dds / duration**2
 
+    return reference
+
+
+def two_link_ct_rhs(kp: np.ndarray, kd: np.ndarray, sc: rkarm.Scenario):  # type: ignore[no-untyped-def]
+    """Computed torque on the nominal model along the scenario's quintic, in numpy for B runs at once
+    (gains (B, 2)): f(t, u) with u of shape (B, 6) = [x, theta, theta'] as in rkarm. M, c, G from the
+    n-link formulas, batched linear solves."""
+    chain = sc.chain
+    m, lengths, g = chain.masses, chain.lengths, chain.g
+    reference = quintic(sc)
+
     def rhs(t: float, u: np.ndarray) -> np.ndarray:
         th, dth = u[:, 2:4], u[:, 4:6]
         q, dq, ddq = reference(t)
@@ -73,9 +82,42 @@ def two_link_ct_rhs(kp: np.ndarray, kd: np.ndarray, sc: rkarm.Scenario):  # type
     return rhs
 
 
-def numpy_two_link_ct(kp: np.ndarray, kd: np.ndarray, sc: rkarm.Scenario, h: float, t1: float) -> np.ndarray:
-    """RK4 over the whole batch with :func:`two_link_ct_rhs`. Returns the final theta (B, 2)."""
-    rhs = two_link_ct_rhs(kp, kd, sc)
+def two_link_ct_closed_rhs(kp: np.ndarray, kd: np.ndarray, sc: rkarm.Scenario):  # type: ignore[no-untyped-def]
+    """:func:`two_link_ct_rhs` with the two-link closed forms written out (what rkarm's core uses; see
+    docs/models.md): one column per joint, Cramer's rule, no einsum or solve; the fastest numpy found."""
+    (m1, m2), (l1, l2), g = sc.chain.masses, sc.chain.lengths, sc.chain.g
+    k, s1m = m2 * l1 * l2, m1 + m2
+    m11, m22, det0 = s1m * l1 * l1, m2 * l2 * l2, k * k * (m1 / m2)
+    reference = quintic(sc)
+
+    def rhs(t: float, u: np.ndarray) -> np.ndarray:
+        q, dq, ddq = reference(t)
+        th, dth = u[:, 2:4], u[:, 4:6]
+        c, s = np.cos(th), np.sin(th)
+        m12 = k * (c[:, 0] * c[:, 1] + s[:, 0] * s[:, 1])
+        ksd = k * (s[:, 0] * c[:, 1] - c[:, 0] * s[:, 1])
+        b1 = ksd * dth[:, 1] ** 2 + g * l1 * s1m * c[:, 0]
+        b2 = -ksd * dth[:, 0] ** 2 + g * l2 * m2 * c[:, 1]
+        v = ddq + kd * (dq - dth) + kp * (q - th)
+        r1 = m11 * v[:, 0] + m12 * v[:, 1]  # tau - c - G, tau = M v + c + G
+        r2 = m12 * v[:, 0] + m22 * v[:, 1]
+        det = det0 + ksd * ksd
+        out = np.empty_like(u)
+        out[:, :2] = q - th
+        out[:, 2:4] = dth
+        out[:, 4] = (m22 * r1 - m12 * r2) / det
+        out[:, 5] = (m11 * r2 - m12 * r1) / det
+        return out
+
+    return rhs
+
+
+def numpy_two_link_ct(
+    kp: np.ndarray, kd: np.ndarray, sc: rkarm.Scenario, h: float, t1: float, closed: bool = False
+) -> np.ndarray:
+    """RK4 over the whole batch with :func:`two_link_ct_rhs` (or the closed forms). Returns the final
+    theta (B, 2)."""
+    rhs = (two_link_ct_closed_rhs if closed else two_link_ct_rhs)(kp, kd, sc)
     B = kp.shape[0]
     start = np.array(sc.theta0)
     u = np.zeros((B, 6))
@@ -133,18 +175,21 @@ def main() -> None:
     two, r2 = timed(lambda: rkarm.simulate_batch(sc2, overrides, threads=2), repeats=5)
     np.testing.assert_array_equal(r1.final_theta, r2.final_theta)  # type: ignore[attr-defined]
     numpy_time, final = timed(lambda: numpy_two_link_ct(kp, kd, sc2, h2, t2))
+    closed_time, final_closed = timed(lambda: numpy_two_link_ct(kp, kd, sc2, h2, t2, closed=True))
     diff = float(np.max(np.abs(np.asarray(final) - r1.final_theta)))  # type: ignore[attr-defined]
+    diff_closed = float(np.max(np.abs(np.asarray(final_closed) - r1.final_theta)))  # type: ignore[attr-defined]
     few = 3
     scipy_time = scipy_loop_two_link(kp[:few], kd[:few], sc2, h2, t2) * len(grid) / few
     rows = [
         ("rkarm simulate_batch, 1 thread", one),
         ("rkarm simulate_batch, 2 threads", two),
         ("numpy vectorised over the batch (RK4, one run)", numpy_time),
+        ("numpy, the same with the 2-link closed forms", closed_time),
         (f"SciPy solve_ivp loop (RK45 at h; {few} runs, scaled)", scipy_time),
     ]
     for label, sec in rows:
         print(f"  {label:52s} {sec:9.3f} s   {sec / two:7.1f}x rkarm on 2 threads")
-    print(f"  numpy and rkarm final angles agree to {diff:.1e}")
+    print(f"  numpy and rkarm final angles agree to {diff:.1e} (closed forms: {diff_closed:.1e})")
     eff = one / (2 * two)
     if args.quick:
         print(f"  parallel efficiency on 2 threads: {100 * eff:.0f} % (--quick: the targets are for 1000 runs)")

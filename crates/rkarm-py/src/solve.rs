@@ -192,7 +192,11 @@ pub fn solve_fixed<'py>(
             check_dim(py, &sys, y0.len())?;
             let mut interrupt: Option<PyErr> = None;
             let sol = py
-                .detach(|| integrate_fixed(&tab, &mut sys, (t0, t1), &y0, &opts, &mut || poll_signals(&mut interrupt)))
+                .detach(|| {
+                    with_concrete_system!(&mut sys, s => integrate_fixed(&tab, s, (t0, t1), &y0, &opts, &mut || {
+                        poll_signals(&mut interrupt)
+                    }))
+                })
                 .map_err(|e| to_py(py, e))?;
             // fixed steps: every step is accepted
             return finish(py, sol.status, result_dict(py, &sol, sol.nsteps, false)?, interrupt, &sol);

@@ -99,8 +99,9 @@ def two_link_ct_closed_rhs(kp: np.ndarray, kd: np.ndarray, sc: rkarm.Scenario): 
         b1 = ksd * dth[:, 1] ** 2 + g * l1 * s1m * c[:, 0]
         b2 = -ksd * dth[:, 0] ** 2 + g * l2 * m2 * c[:, 1]
         v = ddq + kd * (dq - dth) + kp * (q - th)
-        r1 = m11 * v[:, 0] + m12 * v[:, 1]  # tau - c - G, tau = M v + c + G
-        r2 = m12 * v[:, 0] + m22 * v[:, 1]
+        tau1 = m11 * v[:, 0] + m12 * v[:, 1] + b1  # the law: tau = M v + c + G
+        tau2 = m12 * v[:, 0] + m22 * v[:, 1] + b2
+        r1, r2 = tau1 - b1, tau2 - b2  # the plant: M theta'' = tau - c - G
         det = det0 + ksd * ksd
         out = np.empty_like(u)
         out[:, :2] = q - th

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import doctest
 import importlib
+import importlib.util
 import json
 import subprocess
 import sys
@@ -136,3 +137,18 @@ def test_python_examples_in_the_docs_run(path, tmp_path, monkeypatch) -> None:
     monkeypatch.chdir(tmp_path)
     for i, block in enumerate(re.findall(r"```python\n(.*?)```", path.read_text(), re.S)):
         exec(compile(block, f"{path.name} block {i}", "exec"), {})
+
+
+def test_control_docs_tables_are_what_their_script_prints(repo, capsys) -> None:  # type: ignore[no-untyped-def]
+    """docs/control.md's sliding-mode table and sampled-and-held gaps, recomputed by the script that the
+    page names (simulations of this build, not stored numbers)."""
+    spec = importlib.util.spec_from_file_location("control_tables", repo / "docs" / "scripts" / "control_tables.py")
+    module = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
+    spec.loader.exec_module(module)  # type: ignore[union-attr]
+    module.main()
+    printed = capsys.readouterr().out.splitlines()
+    doc = (repo / "docs" / "control.md").read_text()
+    rows = [line for line in printed if line.startswith("| ") and "---" not in line]
+    assert len(rows) == 4 and all(row in doc for row in rows), rows
+    gaps = printed[-1].split(": ", 1)[1]
+    assert f"is {gaps} for periods" in doc, gaps

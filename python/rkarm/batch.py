@@ -255,7 +255,7 @@ def _scenario_runs(base: Scenario, runs: list[dict[str, Any]]) -> _Runs:
 def _gain_runs(base: Scenario, overrides: Any, runs: list[dict[str, Any]]) -> _Runs | None:
     """The runs of a gain study without a scenario per run: when every override is a gain of the base's
     law with a finite number or vector per run, the base's core loop is copied in the core with each
-    run's gains (1000 runs: about 2 ms instead of 40). None otherwise: the general path then builds,
+    run's gains (1000 runs: about 2 ms instead of 45). None otherwise: the general path then builds,
     checks and reports errors as for any override."""
     if not isinstance(overrides, Mapping):
         return None

@@ -42,7 +42,7 @@ pub enum Status {
 pub struct Solution {
     pub n: usize,
     pub t: Vec<f64>,
-    /// Recorded states, time-major: y[k*n .. (k+1)*n] is the state at t[k].
+    /// Recorded states, time-major: `y[k*n .. (k+1)*n]` is the state at `t[k]`.
     pub y: Vec<f64>,
     pub nfev: u64,
     pub nsteps: u64,

@@ -12,7 +12,7 @@ use toml::{Table, Value};
 /// Coefficients as written (strings) before any checking.
 #[derive(Debug, Clone, Default)]
 pub struct RawMethod {
-    /// Where the method came from (a file path, "<arrays>", ...), for messages.
+    /// Where the method came from (a file path, `"<arrays>"`, ...), for messages.
     pub origin: String,
     pub name: String,
     pub aliases: Vec<String>,
@@ -28,7 +28,7 @@ pub struct RawMethod {
     pub dense: Option<RawDense>,
 }
 
-/// A continuous extension as written: b_i(theta) = sum_j P[i][j] theta^(j+1).
+/// A continuous extension as written: b_i(theta) = `sum_j P[i][j] theta^(j+1)`.
 #[derive(Debug, Clone, Default)]
 pub struct RawDense {
     pub claimed_order: usize,

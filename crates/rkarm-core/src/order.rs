@@ -146,9 +146,9 @@ pub mod exact {
         }
 
         /// A limiting formula: stage i is y + h sum_j a_ij f_j + h^2 alpha_i y''.
-        /// In the B-series, h^2 y'' = h^2 F([τ]) adds alpha_i to the stage's
-        /// coefficient of [τ] (and to nothing else), so Phi_i(u * [τ]) gets
-        /// the factor (A Phi([τ]) + alpha)_i.
+        /// In the B-series, h^2 y'' = h^2 F(`[τ]`) adds alpha_i to the stage's
+        /// coefficient of `[τ]` (and to nothing else), so `Phi_i(u * [τ])` gets
+        /// the factor `(A Phi([τ]) + alpha)_i`.
         pub fn with_alpha(a: &[Vec<BigRational>], alpha: &[BigRational]) -> Self {
             let d = common_denominator(a.iter().flatten().chain(alpha));
             let scaled = |x: &BigRational| (x * &d).to_integer();
@@ -281,7 +281,7 @@ pub mod exact {
 
         /// Order of a continuous extension: column k of `p` (length s) holds
         /// the coefficients of theta^(k+1); the conditions are
-        /// sum_i P[i][k] Phi_i(t) = [|t| = k+1] / gamma(t).
+        /// `sum_i P[i][k] Phi_i(t) = [|t| = k+1] / gamma(t)`.
         pub fn dense_order(&mut self, p: &[Vec<BigRational>], tol: &BigRational) -> usize {
             let degree = p.first().map_or(0, Vec::len);
             let columns: Vec<Vec<BigRational>> =

@@ -5,7 +5,7 @@ use crate::number::{is_decimal, to_f64};
 use num_rational::BigRational;
 use num_traits::{One, Zero};
 
-/// A continuous extension in f64: b_i(theta) = sum_k p[i][k] theta^(k+1).
+/// A continuous extension in f64: b_i(theta) = `sum_k p[i][k] theta^(k+1)`.
 #[derive(Debug, Clone)]
 pub struct DenseTableau {
     pub order: usize,

@@ -3,7 +3,8 @@
 - :class:`PlanarChain`: the planar n-link arm of Baccouch & Sun (2024), point
   masses at the ends of massless links, absolute angles from the x-axis,
   Lagrange's equations ``M(theta) theta'' + c(theta, theta') + G(theta) = tau``,
-  forward dynamics by an O(n) recursion (default) or by Cholesky (O(n^3)).
+  forward dynamics by an O(n) recursion (by default, and in closed form for two
+  links) or by Cholesky (O(n^3)).
 - :class:`LinearArm`: the reduced linear 2-link arm of Senthilkumar (2008),
   Ponalagusamy & Senthilkumar (2009) and Muthukrishnan et al. (2012), with its
   closed-form solution for any parameters.

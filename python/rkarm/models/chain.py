@@ -226,7 +226,8 @@ class PlanarChain:
         return self._core.forward_dynamics(theta, dtheta, tau, algorithm)
 
     def inverse_dynamics(self, theta: ArrayLike, dtheta: ArrayLike, ddtheta: ArrayLike) -> NDArray[np.float64]:
-        """``tau = M theta'' + c + G`` by the O(n) Newton-Euler recursion, shape ``(n,)`` (or ``(B, n)``)."""
+        """``tau = M theta'' + c + G`` by the O(n) Newton-Euler recursion (in closed form for two links),
+        shape ``(n,)`` (or ``(B, n)``)."""
         return self._core.inverse_dynamics(theta, dtheta, ddtheta)
 
     # -- linearisation ----------------------------------------------------------

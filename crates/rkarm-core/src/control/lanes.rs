@@ -34,13 +34,16 @@ use crate::tableau::Tableau;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Runs per pack with AVX-512 and with AVX2: three vectors per number, so
-/// that independent instructions hide each other's latency (the O(n)
-/// recursions are long chains of dependent operations). The widths were
-/// chosen by editing these constants and timing
+/// that independent instructions hide each other's latency (the dynamics
+/// are chains of dependent operations). The widths were chosen by editing
+/// these constants and timing
 /// `cargo run --release -p rkarm-core --example batch_timing 480` (2-link
-/// computed torque): with AVX-512, 24 was the fastest of 8, 16, 24, 32, 40
-/// and 48; with AVX-512 disabled in `lane_width`, 12 was as fast as 16 and
-/// faster than 8 (docs/sweeps.md gives the batch's figures).
+/// computed torque, then through the O(n) recursions): with AVX-512, 24 was
+/// the fastest of 8, 16, 24, 32, 40 and 48; with AVX-512 disabled in
+/// `lane_width`, 12 was as fast as 16 and faster than 8. Re-timed with the
+/// two-link closed form (`batch_timing 960`, ns per run and step): 8: 47,
+/// 16: 36-39, 24: 36, 32: 36-37, so 24 stayed (docs/sweeps.md gives the
+/// batch's figures).
 pub(crate) const AVX512_PACK: usize = 24;
 pub(crate) const AVX2_PACK: usize = 12;
 
@@ -143,7 +146,8 @@ pub(crate) fn run_pack_at(
     u0.resize(width, u0[runs - 1].clone());
     #[cfg(target_arch = "x86_64")]
     {
-        let mut done = kernel(width, plan, &loops, &u0, abort)?;
+        // SAFETY: supported(width) was checked above
+        let mut done = unsafe { kernel(width, plan, &loops, &u0, abort) }?;
         done.truncate(runs);
         Some(done)
     }
@@ -156,11 +160,15 @@ pub(crate) fn run_pack_at(
 
 /// The kernels, one per instruction set and number of links: fixed at compile
 /// time for the papers' two-link arm, so that the per-joint loops unroll and
-/// lose their bounds checks (2-link computed torque: about 8 % faster per
-/// step), a run-time count otherwise. (Each fixed count is another copy of the
-/// kernel to compile, about a minute of the release build.)
+/// lose their bounds checks (2-link computed torque: about 5 % faster per
+/// step, 33.0 against 31.3 ns), a run-time count otherwise. (Each fixed
+/// count is another copy of the kernel to compile, about a minute of the
+/// release build.)
+///
+/// # Safety
+/// The processor must run packs of `width` ([`supported`]).
 #[cfg(target_arch = "x86_64")]
-fn kernel(
+unsafe fn kernel(
     width: usize,
     plan: &PackPlan<'_>,
     loops: &[ClosedLoop],
@@ -169,7 +177,7 @@ fn kernel(
 ) -> Option<Vec<BatchRun>> {
     let n = loops[0].n();
     match (width, n) {
-        // SAFETY (all four): supported(width) found AVX-512F/DQ/VL and FMA, or AVX2 and FMA
+        // SAFETY (all four): the caller checked supported(width): AVX-512F/DQ/VL and FMA, or AVX2 and FMA
         (AVX512_PACK, 2) => unsafe { run_pack_avx512(plan, loops.try_into().ok()?, u0, abort, Links::<2>) },
         (AVX512_PACK, _) => unsafe { run_pack_avx512(plan, loops.try_into().ok()?, u0, abort, AnyLinks(n)) },
         (_, 2) => unsafe { run_pack_avx2(plan, loops.try_into().ok()?, u0, abort, Links::<2>) },

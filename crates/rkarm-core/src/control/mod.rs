@@ -1,11 +1,11 @@
 //! Closing the loop: controllers for the planar chain and whole closed-loop
 //! runs.
 //!
-//! Layout: [`reference`] set points and quintic paths; [`law`] the control
+//! Layout: [`reference`](mod@reference) set points and quintic paths; [`law`] the control
 //! laws (the 2024 paper's PID, a torque PID, PD with gravity compensation,
 //! computed torque), torque limits, sampling and the controller's own model;
 //! [`closed_loop`] the arm under a controller as an `OdeSystem` with state
-//! [x, theta, theta']; [`simulate`] whole runs, continuous or
+//! `[x, theta, theta']`; [`simulate`](mod@simulate) whole runs, continuous or
 //! sampled-and-held, with the torques recorded; [`metrics`] per-joint
 //! step-response figures; [`batch`] many runs in parallel (rayon), packs of
 //! them in SIMD lanes by [`lanes`].

@@ -239,7 +239,7 @@ impl PlanarChain {
     }
 
     /// Inverse dynamics tau = M theta'' + c + G into `tau` (length n): for two
-    /// links in closed form ([`super::two_link`]), otherwise by the O(n)
+    /// links in closed form (module `two_link`), otherwise by the O(n)
     /// Newton-Euler recursion: outward, the mass accelerations
     /// a_i = sum_{j <= i} l_j (theta''_j e_j - theta'_j^2 u_j) with
     /// u_j = (cos, sin) theta_j and e_j = (-sin, cos) theta_j; inward, the
@@ -266,7 +266,7 @@ impl PlanarChain {
 
     /// [`PlanarChain::inverse_dynamics`] from `trig[k] = [cos theta_k, sin theta_k]`,
     /// every slice of length n: the closed form for two links
-    /// ([`super::two_link`]), the Newton-Euler recursion otherwise; `acc` is
+    /// (module `two_link`), the Newton-Euler recursion otherwise; `acc` is
     /// the recursion's scratch (length n).
     #[inline(always)]
     pub(crate) fn inverse_dynamics_loaded<T: Real>(

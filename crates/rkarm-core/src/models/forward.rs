@@ -1,7 +1,7 @@
 //! Forward dynamics theta'' = M^-1 (tau - c - G) of the planar chain, three ways:
 //!
 //! - [`Algorithm::Auto`] (the default): the closed form for two links
-//!   ([`super::two_link`]), the articulated-body recursion otherwise;
+//!   (module `two_link`), the articulated-body recursion otherwise;
 //! - [`Algorithm::ArticulatedBody`]: an O(n) articulated-body
 //!   recursion written directly in absolute angles (derivation below);
 //! - [`Algorithm::MassMatrix`]: form M, c and G from their formulas (O(n^2))
@@ -39,7 +39,7 @@ use crate::error::{CoreError, Result};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Algorithm {
     /// The fastest exact route: for two links the closed form of
-    /// [`super::two_link`] (a third of the recursion's arithmetic), otherwise
+    /// the module `two_link` (a third of the recursion's arithmetic), otherwise
     /// [`Algorithm::ArticulatedBody`].
     #[default]
     Auto,

@@ -34,7 +34,7 @@ impl SecondDerivative {
 #[derive(Debug, Clone)]
 pub struct LimitingScheme {
     pub name: String,
-    /// Abscissae of the f-stages (c[0] = 0).
+    /// Abscissae of the f-stages (`c[0] = 0`).
     pub c: Vec<f64>,
     /// Row i holds a_ij for j < i (over the f-stages).
     pub a: Vec<Vec<f64>>,

@@ -8,13 +8,11 @@ nothing (or the wrong thing) in them fails.
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import itertools
 import subprocess
 import sys
 import textwrap
 from pathlib import Path
-from types import ModuleType
 
 import matplotlib
 import numpy as np
@@ -23,31 +21,8 @@ from matplotlib.colors import to_rgb
 from PIL import Image
 
 import rkarm
+import rkarm.plots as plots
 from rkarm.errors import InvalidArgumentError, NotSupportedError
-
-REPO = Path(__file__).resolve().parent.parent
-PLOTS_FILE = REPO / "python" / "rkarm" / "plots.py"
-
-
-def _load_plots() -> ModuleType:
-    """rkarm.plots as installed, or the repository's file when the installed package predates
-    it (a non-editable install): loaded as ``rkarm.plots`` so its relative imports resolve
-    against the installed package."""
-    try:
-        import rkarm.plots as mod
-
-        return mod
-    except ImportError:
-        spec = importlib.util.spec_from_file_location("rkarm.plots", PLOTS_FILE)
-        assert spec is not None and spec.loader is not None
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules["rkarm.plots"] = mod
-        spec.loader.exec_module(mod)
-        return mod
-
-
-plots = _load_plots()
-
 
 # -- fixtures and pixel helpers ------------------------------------------------------
 
@@ -380,15 +355,9 @@ def test_plots_leave_pyplot_alone(tmp_path):
     # a GUI backend on a desktop and register figures globally).
     code = textwrap.dedent(
         f"""
-        import importlib.util, sys
+        import sys
         import rkarm
-        try:
-            import rkarm.plots as plots
-        except ImportError:
-            spec = importlib.util.spec_from_file_location("rkarm.plots", {str(PLOTS_FILE)!r})
-            plots = importlib.util.module_from_spec(spec)
-            sys.modules["rkarm.plots"] = plots
-            spec.loader.exec_module(plots)
+        import rkarm.plots as plots
         sc = rkarm.load_scenario("baccouch2024-6.1").with_overrides({{"simulation.t_span": [0.0, 0.5]}})
         tr = rkarm.simulate(sc)
         plots.save_all(tr, {str(tmp_path)!r}, dpi=40)

@@ -36,6 +36,7 @@ import shutil
 import subprocess
 import tempfile
 import time
+import tomllib
 from collections.abc import Iterator
 from fractions import Fraction
 from pathlib import Path
@@ -132,30 +133,16 @@ def test_chromium_harness_sees_an_embedded_image(chromium: str, tmp_path: Path) 
     assert not _page_errors(proc.stderr)
 
 
-# -- the package (taken from the repository's sources when the installed rkarm predates it) ------------------
+# -- the package ------------------------------------------------------------------------------------
 
 import rkarm  # noqa: E402
-
-try:
-    import rkarm.cli
-    from rkarm.reproduce import reproduce as _probe  # noqa: F401
-
-    if not hasattr(rkarm.cli, "_cmd_reproduce"):
-        raise ImportError("the installed rkarm.cli has no reproduce command")
-except ImportError:  # the installed copy predates the package: use the sources next to these tests
-    import sys
-
-    for mod in [m for m in sys.modules if m == "rkarm.cli" or m.startswith("rkarm.reproduce")]:
-        del sys.modules[mod]
-    rkarm.__path__.insert(0, str(Path(__file__).resolve().parent.parent / "python" / "rkarm"))
-    import rkarm.cli
-    import rkarm.reproduce
-
+import rkarm.cli  # noqa: E402
 from rkarm.reproduce import baccouch2024, muthukrishnan2012, ponalagusamy2009, reproduce  # noqa: E402
 from rkarm.reproduce import senthilkumar2008 as s2008  # noqa: E402
 from rkarm.reproduce.data import PAPER_FILES, load, printed_number  # noqa: E402
 
 ARM = rkarm.models.LinearArm.paper()
+REPO = Path(__file__).resolve().parent.parent
 
 
 def _expm_exact(t: float) -> np.ndarray:
@@ -165,11 +152,28 @@ def _expm_exact(t: float) -> np.ndarray:
     return np.asarray(expm(t * M) @ np.append(ARM.y0, 1.0))[:4]
 
 
+def _method_file(name: str) -> dict:  # type: ignore[type-arg]
+    """The shipped method file with this name or alias, read with tomllib alone (no rkarm code), so that
+    the reference loops below do not share rkarm's loader."""
+    for path in sorted((REPO / "methods").rglob("*.toml")):
+        if "printed" in path.parts:
+            continue
+        data = tomllib.loads(path.read_text())
+        if name == data["name"] or name in data.get("aliases", []):
+            return data
+    raise AssertionError(f"no method file for {name}")
+
+
+def _lower(rows: list[list[str]]) -> list[list[Fraction]]:
+    """A strictly lower triangular A from a method file's rows (row i holds a_i0 .. a_i,i-1)."""
+    return [[Fraction(row[j]) if j < len(row) else Fraction(0) for j in range(len(rows))] for row in rows]
+
+
 def _rk_tableau(y0: np.ndarray, h: float, steps: int, name: str) -> np.ndarray:
-    """A hand-written explicit RK loop over the method's exact tableau, on e' = A e + b."""
-    m = rkarm.method(name)
-    A = np.array([[float(x) for x in row] for row in m.A])
-    b = np.array([float(x) for x in m.b])
+    """A hand-written explicit RK loop over the method file's exact tableau, on e' = A e + b."""
+    data = _method_file(name)
+    A = np.array([[float(x) for x in row] for row in _lower(data["A"])])
+    b = np.array([float(Fraction(x)) for x in data["b"]])
     f = lambda y: ARM.A @ y + ARM.b  # noqa: E731
     y = y0.copy()
     for _ in range(steps):
@@ -182,12 +186,10 @@ def _rk_tableau(y0: np.ndarray, h: float, steps: int, name: str) -> np.ndarray:
 
 def _lf_loop(y0: np.ndarray, h: float, steps: int) -> np.ndarray:
     """LF7 written out: x_i = x_n + h (sum_j a_ij f_j + h alpha_i y''), update with b and beta2; y'' = A (A y + b)."""
-    m = rkarm.method("LF7")
-    A = [[float(x) for x in row] for row in m.A]
-    alpha = [float(x) for x in m.alpha]
-    b = [float(x) for x in m.b]
-    assert m.beta2 is not None
-    beta2 = float(m.beta2)
+    data = _method_file("LF7")
+    A = [[float(x) for x in row] for row in _lower(data["A"])]
+    alpha, b = ([float(Fraction(x)) for x in data[key]] for key in ("alpha", "b"))
+    beta2 = float(Fraction(data["beta2"]))
     f = lambda y: ARM.A @ y + ARM.b  # noqa: E731
     y = y0.copy()
     for _ in range(steps):
@@ -376,12 +378,14 @@ def test_2008_printed_exact_columns_follow_from_the_model() -> None:
 
 
 def _poly_from_tableau(name: str) -> list[Fraction]:
-    m = rkarm.method(name)
-    s = len(m.b)
+    """R(z) = 1 + sum_k (b . A^(k-1) 1) z^k, exactly, from the method file."""
+    data = _method_file(name)
+    A, b = _lower(data["A"]), [Fraction(x) for x in data["b"]]
+    s = len(b)
     coeffs, v = [Fraction(1)], [Fraction(1)] * s
     for _ in range(s):
-        coeffs.append(sum((bi * vi for bi, vi in zip(m.b, v, strict=True)), Fraction(0)))
-        v = [sum((m.A[i][j] * v[j] for j in range(i)), Fraction(0)) for i in range(s)]
+        coeffs.append(sum((bi * vi for bi, vi in zip(b, v, strict=True)), Fraction(0)))
+        v = [sum((A[i][j] * v[j] for j in range(i)), Fraction(0)) for i in range(s)]
     while coeffs[-1] == 0:
         coeffs.pop()
     return coeffs

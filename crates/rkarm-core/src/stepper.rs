@@ -196,12 +196,7 @@ pub(crate) fn linear_combination(out: &mut [f64], base: Option<&[f64]>, h: f64, 
                 None => out.fill(0.0),
             }
             for (j, &wj) in w.iter().enumerate() {
-                if wj != 0.0 {
-                    let hw = h * wj;
-                    for (x, kj) in out.iter_mut().zip(&k[j * n..(j + 1) * n]) {
-                        *x += hw * kj;
-                    }
-                }
+                add_scaled(out, h, wj, &k[j * n..(j + 1) * n]);
             }
         }
     }
@@ -214,13 +209,8 @@ fn fixed_combination<const N: usize>(out: &mut [f64], base: Option<&[f64]>, h: f
         acc.copy_from_slice(&b[..N]);
     }
     for (j, &wj) in w.iter().enumerate() {
-        if wj != 0.0 {
-            let hw = h * wj;
-            let kj = &k[j * N..(j + 1) * N];
-            for x in 0..N {
-                acc[x] += hw * kj[x];
-            }
-        }
+        let kj: &[f64; N] = k[j * N..(j + 1) * N].try_into().expect("N values per stage");
+        add_scaled(&mut acc, h, wj, kj);
     }
     out[..N].copy_from_slice(&acc);
 }

@@ -1,12 +1,37 @@
 """Type stubs for the Rust extension ``rkarm._core`` (crates/rkarm-py)."""
 
-from typing import Any
+from typing import Any, final
 
 import numpy as np
 from numpy.typing import NDArray
 
 __version__: str
+__all__ = [
+    "CoreClosedLoop",
+    "CoreMethod",
+    "CorePlanarChain",
+    "CoreSystem",
+    "DenseSolution",
+    "__version__",
+    "builtin_method",
+    "builtin_method_files",
+    "builtin_method_names",
+    "chain_convert",
+    "control_metrics",
+    "exact_order",
+    "exact_residuals",
+    "float_residuals",
+    "method_from_parts",
+    "method_from_toml",
+    "panic_for_testing",
+    "printed_method_files",
+    "rooted_trees",
+    "simulate_batch",
+    "solve_adaptive",
+    "solve_fixed",
+]
 
+@final
 class CoreMethod:
     @property
     def family(self) -> str: ...
@@ -53,6 +78,7 @@ class CoreMethod:
     @property
     def defects(self) -> list[str]: ...
 
+@final
 class CoreSystem:
     @staticmethod
     def linear(a: NDArray[np.float64], b: NDArray[np.float64]) -> CoreSystem: ...
@@ -72,6 +98,7 @@ class CoreSystem:
     def dim(self) -> int: ...
     def rhs(self, t: float, y: NDArray[np.float64]) -> NDArray[np.float64]: ...
 
+@final
 class DenseSolution:
     t_min: float
     t_max: float
@@ -148,8 +175,9 @@ def panic_for_testing() -> None: ...
 # -- rkarm.models (crates/rkarm-py/src/models.rs) ---------------------------------
 # State arguments: shape (n,) for one state or (B, n) for a batch; any array-like.
 
+@final
 class CorePlanarChain:
-    def __init__(self, masses: list[float], lengths: list[float], g: float = 9.81) -> None: ...
+    def __new__(cls, masses: list[float], lengths: list[float], g: float = 9.81) -> CorePlanarChain: ...
     @property
     def n(self) -> int: ...
     @property
@@ -182,9 +210,10 @@ class CorePlanarChain:
 
 def chain_convert(kind: str, x: Any, n: int | None = None, name: str = "x") -> NDArray[np.float64]: ...
 
+@final
 class CoreClosedLoop:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         chain: CorePlanarChain,
         law: str,
         gains: dict[str, list[float]],
@@ -193,8 +222,8 @@ class CoreClosedLoop:
         torque_limit: list[float] | None = None,
         period: float | None = None,
         model: CorePlanarChain | None = None,
-        max_rate: float = 1e6,
-    ) -> None: ...
+        max_rate: float = ...,
+    ) -> CoreClosedLoop: ...
     def with_gains(self, gains: dict[str, NDArray[np.float64]]) -> list[CoreClosedLoop]: ...
     @property
     def dim(self) -> int: ...

@@ -281,6 +281,13 @@ def test_a_malformed_scheduler_address_is_refused_before_anything_runs(tmp_path:
     assert "Traceback" not in cli.stdout + cli.stderr
 
 
+@pytest.mark.parametrize("scheduler", [8786, b"tcp://127.0.0.1:8786", ("127.0.0.1", 8786)])
+def test_a_scheduler_that_is_neither_an_address_nor_a_client_is_refused(tmp_path: Path, scheduler: Any) -> None:
+    with pytest.raises(InvalidArgumentError, match=r"scheduler must be an address .* or a distributed\.Client, got"):
+        run_sweep("example-gains", tmp_path / "out", scheduler=scheduler, progress=False)
+    assert not (tmp_path / "out").exists()
+
+
 def test_an_unreachable_scheduler_fails_after_the_connect_timeout(tmp_path: Path) -> None:
     address = f"tcp://{HOST}:{free_port()}"  # nothing listens there
     with pytest.raises(SchedulerError, match="Check the address") as info:

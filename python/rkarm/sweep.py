@@ -841,8 +841,8 @@ def run_sweep(
         raise SweepError(f"run_sweep: workers must be an integer >= 1, got {workers!r}")
     _require_pyarrow()
     timeout = _dask_connect_timeout(connect_timeout) if scheduler is not None else 0.0
-    if isinstance(scheduler, str):
-        _check_scheduler_address(scheduler)
+    if scheduler is not None:
+        _check_scheduler(scheduler)
     out = Path(out_dir)
     _prepare(sweep, out, resume)
     chunks_dir = out / "chunks"
@@ -890,6 +890,18 @@ class SchedulerError(RkarmError, ConnectionError):
     def __init__(self, message: str, partial: SweepResult | None = None) -> None:
         super().__init__(message)
         self.partial = partial
+
+
+def _check_scheduler(scheduler: Any) -> None:
+    """A scheduler is an address (checked by :func:`_check_scheduler_address`) or a ``distributed.Client``."""
+    from .errors import InvalidArgumentError
+
+    if isinstance(scheduler, str):
+        _check_scheduler_address(scheduler)
+    elif not (callable(getattr(scheduler, "submit", None)) and hasattr(scheduler, "nthreads")):
+        raise InvalidArgumentError(
+            f"scheduler must be an address ({_SCHEDULER_EXAMPLE}) or a distributed.Client, got {scheduler!r}"
+        )
 
 
 def _check_scheduler_address(address: str) -> None:

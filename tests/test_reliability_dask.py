@@ -321,6 +321,13 @@ def test_a_bad_connect_timeout_is_refused(tmp_path: Path, monkeypatch: pytest.Mo
         run_sweep("example-gains", tmp_path / "out", scheduler=f"tcp://{HOST}:8786", progress=False)
 
 
+@pytest.mark.parametrize("value", [0, -2.0, float("inf"), "5", True])
+def test_a_bad_connect_timeout_argument_is_refused(tmp_path: Path, value: Any) -> None:
+    with pytest.raises(InvalidArgumentError, match=r"connect_timeout must be a number of seconds > 0"):
+        run_sweep("example-gains", tmp_path / "out", scheduler=f"tcp://{HOST}:8786", connect_timeout=value)
+    assert not (tmp_path / "out").exists()
+
+
 def test_a_scheduler_without_workers_is_named(tmp_path: Path, cluster: Cluster) -> None:
     address = cluster.start(n_workers=0)
     with pytest.raises(SchedulerError, match="has no workers") as info:

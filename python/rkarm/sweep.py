@@ -840,7 +840,7 @@ def run_sweep(
     if workers is not None and (not _is_int(workers) or workers < 1):
         raise SweepError(f"run_sweep: workers must be an integer >= 1, got {workers!r}")
     _require_pyarrow()
-    timeout = _dask_connect_timeout(connect_timeout) if scheduler is not None else 0.0
+    timeout = _dask_connect_timeout(connect_timeout) if scheduler is not None or connect_timeout is not None else 0.0
     if scheduler is not None:
         _check_scheduler(scheduler)
     out = Path(out_dir)

@@ -813,7 +813,7 @@ def run_sweep(
         Called in this process after each chunk has been written.
     connect_timeout : float, optional
         Seconds to wait for the scheduler to answer (default ``$RKARM_DASK_TIMEOUT``, else
-        :data:`DEFAULT_CONNECT_TIMEOUT`); also how long a lost connection is retried before the sweep stops.
+        :data:`DEFAULT_CONNECT_TIMEOUT`), and for it to have a worker.
 
     Returns
     -------

@@ -44,3 +44,10 @@ class Interrupted(KeyboardInterrupt):
     def __init__(self, message: str, partial: Any = None) -> None:
         super().__init__(message)
         self.partial = partial
+
+
+class IdentificationWarning(UserWarning):
+    """:func:`rkarm.identify` returned a fit that the data do not support: not converged, explaining little of
+    the data, a residual far above the noise level, or parameters the data do not determine. The message gives
+    the figures; the fit's ``warning`` attribute keeps it. Escalate to an error with
+    ``warnings.simplefilter("error", IdentificationWarning)``."""

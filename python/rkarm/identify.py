@@ -30,9 +30,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import signal
+from scipy.integrate import cumulative_trapezoid
+from scipy.linalg import expm
 from scipy.optimize import least_squares
 
-from .errors import InvalidArgumentError
+from .errors import IdentificationWarning, InvalidArgumentError
 
 __all__ = ["LtiFit", "identify", "identify_joints"]
 
@@ -48,13 +50,20 @@ class LtiFit:
     numerator : (m + 1,)
     denominator : (n + 1,)
     x0 : (n,)
-        The fitted initial state (controllable canonical form of scipy.signal.tf2ss).
+        The fitted initial state at the first sample time (controllable canonical form of scipy.signal.tf2ss).
     nrmse : float
         ||y - y_model|| / ||y - mean(y)|| over the samples.
     decoupling_error : float
         With several joints (:func:`identify_joints`): the other joints' share of the input that moves this
         joint, sum_j!=i |b_ij| rms(u_j) / (|b_ii| rms(u_i)) of the equation-error fit with every input; NaN
         for a single joint.
+    converged : bool
+        Whether the output-error search converged (within its tolerances, not its evaluation limit).
+    noise_level : float
+        The noise standard deviation estimated from the output data alone (third differences).
+    warning : str
+        Empty for a fit the data support; otherwise the message of the
+        :class:`~rkarm.errors.IdentificationWarning` that :func:`identify` gave.
     """
 
     numerator: Array
@@ -62,6 +71,9 @@ class LtiFit:
     x0: Array
     nrmse: float
     decoupling_error: float = float("nan")
+    converged: bool = True
+    noise_level: float = float("nan")
+    warning: str = ""
 
     @property
     def order(self) -> tuple[int, int]:
@@ -95,16 +107,18 @@ class LtiFit:
         return bool(np.all(self.poles.real < 0))
 
     def response(self, t: ArrayLike, u: ArrayLike) -> Array:
-        """The model's output for input samples u at times t, from the fitted initial state."""
+        """The model's output for input samples u at times t (equally spaced), from the fitted initial
+        state at t[0]."""
         return _simulate(self.numerator, self.denominator, self.x0, np.asarray(t, float), np.asarray(u, float))
 
 
 def _simulate(num: Array, den: Array, x0: Array, t: Array, u: Array) -> Array:
+    """The response of num/den from the state x0 (tf2ss coordinates) at t[0], input u linearly interpolated."""
     with warnings.catch_warnings():
         # a zero numerator (the free response from x0 alone) is legitimate here
         warnings.simplefilter("ignore", signal.BadCoefficients)
         A, B, C, D = signal.tf2ss(num, den)
-    _, y, _ = signal.lsim((A, B, C, D), u, t, X0=x0)
+    _, y, _ = signal.lsim((A, B, C, D), u, t - t[0], X0=x0)
     return np.asarray(y, dtype=np.float64)
 
 
@@ -122,8 +136,6 @@ def _check(t: Array, u: Array, y: Array, m: int, n: int) -> None:
         raise InvalidArgumentError(f"t, u, y: expected three 1-d arrays of one length, got {shapes}")
     if not (np.all(np.isfinite(t)) and np.all(np.isfinite(u)) and np.all(np.isfinite(y))):
         raise InvalidArgumentError("t, u, y: the data contain NaN or infinite values; remove or repair those samples")
-    if np.any(np.diff(t) <= 0):
-        raise InvalidArgumentError("t: sample times must be strictly increasing")
     if not (0 <= m < n):
         raise InvalidArgumentError(f"order: need 0 <= m < n (a strictly proper model), got (m, n) = ({m}, {n})")
     params = m + 1 + 2 * n
@@ -132,23 +144,254 @@ def _check(t: Array, u: Array, y: Array, m: int, n: int) -> None:
             f"t: {t.size} samples are too few for a model of order ({m}, {n}) with its initial state "
             f"({params} parameters); give at least {10 * params}"
         )
+    steps = np.diff(t)
+    if np.any(steps <= 0):
+        raise InvalidArgumentError("t: sample times must be strictly increasing")
+    if np.ptp(steps) > 1e-6 * steps.mean():
+        raise InvalidArgumentError(
+            f"t: sample times must be equally spaced (steps from {steps.min():.6g} to {steps.max():.6g}); "
+            "resample the data onto a uniform grid"
+        )
+
+
+# --- the discretised model -------------------------------------------------------------------
+#
+# Phase variables of 1/den(s): w, w', ..., w^(n-1) with den(s) w = u. With the input linearly
+# interpolated between samples (SciPy's lsim), the sampled states obey x_{k+1} = F x_k + G0 u_k + G1 u_{k+1}
+# exactly; as digital filters (scipy.signal.lfilter) they cost no Python loop per sample. The output
+# of num/den is sum_j b_j w^(j) plus a free response of den: a model linear in (b, free part) once den
+# is fixed (variable projection: the nonlinear search is over den alone).
+
+
+def _discretise(den: Array, h: float) -> tuple[Array, Array, Array]:
+    n = den.size - 1
+    M = np.zeros((n + 2, n + 2))
+    M[: n - 1, 1:n] = np.eye(n - 1) * h
+    M[n - 1, :n] = -den[1:][::-1] * h
+    M[n - 1, n] = h
+    M[n, n + 1] = 1.0
+    E = expm(M)
+    F, G1 = E[:n, :n], E[:n, n + 1]
+    return F, E[:n, n] - G1, G1
+
+
+def _filtered(den: Array, h: float, x: Array, count: int) -> Array:
+    """Columns w^(0..count-1) of den(s) w = x from rest, and the n free responses of den: (N, count + n)."""
+    n = den.size - 1
+    F, G0, G1 = _discretise(den, h)
+    # xi_k = x_k - G1 u_k obeys xi_{k+1} = F xi_k + (F G1 + G0) u_k: a standard discrete system
+    num_z, den_z = signal.ss2tf(F, (F @ G1 + G0)[:, None], np.eye(n)[:count], G1[:count, None])
+    cols = [signal.lfilter(num_z[j], den_z, x) for j in range(count)]
+    impulse = np.zeros(x.size)
+    impulse[0] = 1.0
+    cols += [signal.lfilter(np.eye(n)[j], den_z, impulse) for j in range(n)]
+    return np.column_stack(cols)
+
+
+def _scaled_lstsq(X: Array, y: Array) -> Array:
+    scale = np.linalg.norm(X, axis=0)
+    scale[scale == 0] = 1.0
+    coef, *_ = np.linalg.lstsq(X / scale, y, rcond=None)
+    return np.asarray(coef / scale, dtype=np.float64)
+
+
+class _Problem:
+    """The output-error problem of one data set: the residual as a function of the denominator alone."""
+
+    def __init__(self, t: Array, u: Array, y: Array, m: int, n: int) -> None:
+        self.t, self.u, self.y, self.m, self.n = t, u, y, m, n
+        self.h = float(t[1] - t[0])
+        self.spread = float(np.linalg.norm(y - y.mean())) or 1.0
+
+    def basis(self, a: Array) -> Array:
+        with np.errstate(all="ignore"):
+            return _filtered(np.r_[1.0, a[::-1]], self.h, self.u, self.m + 1)
+
+    def residual(self, a: Array) -> Array:
+        B = self.basis(a)
+        if not np.all(np.isfinite(B)):
+            # a denominator whose response overflows over the record: a large, finite cost that
+            # the search steps back from
+            return np.full(self.y.size, 10.0)
+        with np.errstate(all="ignore"):
+            r = (B @ _scaled_lstsq(B, self.y) - self.y) / self.spread
+        return r if np.all(np.isfinite(r)) else np.full(self.y.size, 10.0)
+
+    def cost(self, a: Array) -> float:
+        return float(np.sum(self.residual(a) ** 2))
+
+    def numerator(self, a: Array) -> Array:
+        return _scaled_lstsq(self.basis(a), self.y)[: self.m + 1]
+
+
+# --- equation-error starts ---------------------------------------------------------------------
+
+
+def _integrals(t: Array, x: Array, k: int) -> list[Array]:
+    """x, I x, I^2 x, ..., I^k x: repeated cumulative trapezoidal integrals from t[0]."""
+    out = [x]
+    for _ in range(k):
+        out.append(cumulative_trapezoid(out[-1], t, initial=0.0))
+    return out
+
+
+def _integral_start(t: Array, u: Array, y: Array, m: int, n: int) -> Array:
+    """The ODE integrated n times: y + sum a_k I^(n-k) y = sum b_j I^(n-j) u + a polynomial of degree n-1
+    (the initial conditions); only integrals of the data appear, so the noise is averaged, not amplified."""
+    iy, iu = _integrals(t, y, n), _integrals(t, u, n)
+    tau = (t - t[0]) / (t[-1] - t[0])
+    X = np.column_stack([-iy[n - k] for k in range(n)] + [iu[n - j] for j in range(m + 1)] + [tau**i for i in range(n)])
+    return _scaled_lstsq(X, y)[:n]
+
+
+def _filter_start(t: Array, u: Array, y: Array, m: int, n: int, lam: float) -> Array:
+    """State-variable filter: the ODE through 1/(s + lam)^n, so that s^k/(s + lam)^n y (k <= n) are
+    filtered derivatives; the filter's own free responses absorb the initial conditions."""
+    L = np.poly(np.full(n, -lam))
+    h = float(t[1] - t[0])
+    fy, fu = _filtered(L, h, y, n), _filtered(L, h, u, m + 1)
+    top = y - fy[:, :n] @ L[1:][::-1]  # s^n/L y = y - sum l_j s^j/L y
+    X = np.column_stack([-fy[:, :n], fu[:, : m + 1], fy[:, n:]])
+    return _scaled_lstsq(X, top)[:n]
+
+
+def _difference_start(t: Array, u: Array, y: Array, m: int, n: int) -> Array:
+    """The former start: derivatives by finite differences (exact on smooth data, noisy on noisy data)."""
+    dy, du = _derivatives(t, y, n), _derivatives(t, u, m)
+    X = np.column_stack([-dy[k] for k in range(n)] + [du[k] for k in range(m + 1)])
+    return _scaled_lstsq(X, dy[n])[:n]
+
+
+def _starts(t: Array, u: Array, y: Array, m: int, n: int) -> list[Array]:
+    span, h = float(t[-1] - t[0]), float(t[1] - t[0])
+    rates = [r for r in (3.0 / span, 30.0 / span, 300.0 / span) if r < 0.2 / h]
+    found = [_integral_start(t, u, y, m, n), _difference_start(t, u, y, m, n)]
+    found += [_filter_start(t, u, y, m, n, lam) for lam in rates]
+    # data-free guesses: n poles at one rate, over the time scales the record can show
+    found += [np.poly(np.full(n, -r))[1:][::-1] for r in rates]
+    return [a for a in found if np.all(np.isfinite(a))]
+
+
+# --- the quality of a fit -------------------------------------------------------------------------
+
+
+def _noise_level(y: Array) -> float:
+    """The noise standard deviation from the data alone: third differences of a smooth sampled signal
+    are nearly zero, those of white noise have variance 20 sigma^2 (median-based, so steps and
+    outliers do not count)."""
+    d3 = np.diff(y, 3)
+    return float(np.median(np.abs(d3)) / 0.6745 / np.sqrt(20.0))
+
+
+def _relative_stderr(problem: _Problem, a: Array) -> Array:
+    """Standard errors of (den, num) coefficients from the Jacobian at the fit, relative to their size
+    (a denominator coefficient's size at least 5 % of its value for n equal poles of the fit's scale)."""
+    B = problem.basis(a)
+    c = _scaled_lstsq(B, problem.y)
+    r = B @ c - problem.y
+    cols = []
+    for k in range(a.size):
+        da = np.zeros_like(a)
+        da[k] = 1e-6 * max(abs(a[k]), 1e-3)
+        cols.append((problem.basis(a + da) @ c - B @ c) / da[k])
+    J = np.column_stack([*cols, B])
+    dof = max(problem.y.size - J.shape[1], 1)
+    scale = np.linalg.norm(J, axis=0)
+    scale[scale == 0] = 1.0
+    Js = J / scale
+    cov = np.linalg.pinv(Js.T @ Js) * (float(r @ r) / dof)
+    se = np.sqrt(np.abs(np.diag(cov))) / scale
+    n, m = a.size, problem.m
+    omega = abs(a[0]) ** (1.0 / n) if a[0] != 0 else 1.0
+    size_a = np.maximum(np.abs(a), 0.05 * omega ** (n - np.arange(n)))
+    b = c[: m + 1]
+    size_b = np.maximum(np.abs(b), 0.05 * np.max(np.abs(b)) + 1e-300)
+    return np.concatenate([se[:n] / size_a, se[n : n + m + 1] / size_b])
+
+
+#: A fit is flagged (:class:`~rkarm.errors.IdentificationWarning`) when its NRMSE exceeds this: the model
+#: then explains less than half of the data's variance (NRMSE 1 is predicting the mean).
+NRMSE_LIMIT = 0.7
+#: ... or when its residual RMS exceeds this many times the noise level estimated from the data (and the
+#: NRMSE is above RESIDUAL_FLOOR, below which a fit is good whatever the noise estimate says) ...
+NOISE_FACTOR = 3.0
+RESIDUAL_FLOOR = 1e-3
+#: ... or when a coefficient's standard error exceeds this fraction of its size.
+STDERR_LIMIT = 0.5
+
+
+def _verdict(converged: bool, nrmse: float, residual: float, noise: float, stderr: Array) -> str:
+    problems = []
+    if not converged:
+        problems.append("the output-error search did not converge")
+    if nrmse > NRMSE_LIMIT:
+        problems.append(
+            f"NRMSE {nrmse:.3g} > {NRMSE_LIMIT}: the model explains {100 * max(0.0, 1 - nrmse**2):.1f} % of the "
+            "data's variance (NRMSE 1 is no better than the mean)"
+        )
+    if residual > NOISE_FACTOR * noise and nrmse > RESIDUAL_FLOOR:
+        problems.append(
+            f"the residual RMS {residual:.3g} is {residual / noise if noise > 0 else float('inf'):.3g} times the "
+            f"noise level {noise:.3g} estimated from the data: the model's order or structure does not fit"
+        )
+    worst = float(np.max(stderr)) if stderr.size else 0.0
+    if not np.isfinite(worst) or worst > STDERR_LIMIT:
+        problems.append(
+            f"a coefficient's standard error is {100 * worst:.3g} % of its size: the data do not determine "
+            "the model"
+        )
+    if not problems:
+        return ""
+    return (
+        "identify: the fit is not supported by the data: "
+        + "; ".join(problems)
+        + ". Excite the system with an input that moves the output well above the noise, record longer, or "
+        "change the order"
+    )
 
 
 def identify(t: ArrayLike, u: ArrayLike, y: ArrayLike, order: tuple[int, int] = (0, 2)) -> LtiFit:
-    """Fit G(s) of ``order = (m, n)`` to the input ``u`` and output ``y`` sampled at ``t`` (1-d, same length).
+    """Fit G(s) of ``order = (m, n)`` to the input ``u`` and output ``y`` sampled at ``t`` (1-d, same length,
+    equally spaced).
 
     Raises
     ------
     InvalidArgumentError
-        Too few samples for the order, non-finite data, times not increasing, or an order the data cannot
-        determine (the regression is rank deficient, e.g. a constant input on a system at rest).
+        Too few samples for the order, non-finite data, times not increasing or not equally spaced, or an
+        order the data cannot determine (the regression is rank deficient, e.g. a constant input on a
+        system at rest).
+
+    Warns
+    -----
+    IdentificationWarning
+        The fit is returned but the data do not support it (``fit.warning`` keeps the message): the search
+        did not converge, the NRMSE exceeds :data:`NRMSE_LIMIT`, the residual is more than
+        :data:`NOISE_FACTOR` times the noise level estimated from the data, or a coefficient's standard
+        error exceeds :data:`STDERR_LIMIT` of its size.
     """
     tt, uu, yy = (np.asarray(a, dtype=np.float64) for a in (t, u, y))
     m, n = order
     _check(tt, uu, yy, m, n)
-    dy = _derivatives(tt, yy, n)
-    du = _derivatives(tt, uu, m)
-    # equation error: y^(n) = -sum a_k y^(k) + sum b_k u^(k)
+    _check_rank(tt, uu, yy, m, n)
+    problem = _Problem(tt, uu, yy, m, n)
+    a, converged = _output_error(problem, _starts(tt, uu, yy, m, n))
+    num = problem.numerator(a)[::-1].copy()
+    den = np.r_[1.0, a[::-1]]
+    x0 = _initial_state(num, den, tt, uu, yy)
+    y_fit = _simulate(num, den, x0, tt, uu)
+    nrmse = float(np.linalg.norm(y_fit - yy) / problem.spread)
+    residual = float(np.linalg.norm(y_fit - yy) / np.sqrt(max(tt.size - (m + 1 + 2 * n), 1)))
+    noise = _noise_level(yy)
+    with np.errstate(all="ignore"):
+        stderr = _relative_stderr(problem, a)
+    message = _verdict(converged, nrmse, residual, noise, stderr)
+    if message:
+        warnings.warn(message, IdentificationWarning, stacklevel=2)
+    return LtiFit(num, den, x0, nrmse, converged=converged, noise_level=noise, warning=message)
+
+
+def _check_rank(t: Array, u: Array, y: Array, m: int, n: int) -> None:
+    dy, du = _derivatives(t, y, n), _derivatives(t, u, m)
     X = np.column_stack([-dy[k] for k in range(n)] + [du[k] for k in range(m + 1)])
     scale = np.linalg.norm(X, axis=0)
     if np.any(scale == 0) or np.linalg.matrix_rank(X / np.where(scale == 0, 1, scale), tol=1e-9) < X.shape[1]:
@@ -156,33 +399,41 @@ def identify(t: ArrayLike, u: ArrayLike, y: ArrayLike, order: tuple[int, int] = 
             f"order ({m}, {n}): the data cannot determine this model (rank-deficient regression); excite the "
             "system with an input that varies, or lower the order"
         )
-    coef, *_ = np.linalg.lstsq(X, dy[n], rcond=None)
-    a0, b0 = np.asarray(coef[:n], dtype=np.float64), np.asarray(coef[n:], dtype=np.float64)
-    x_init = _initial_state(b0, a0, tt, uu, yy)
-    spread = float(np.linalg.norm(yy - yy.mean())) or 1.0
-
-    def residual(p: Array) -> Array:
-        a, b, x0 = p[:n], p[n : n + m + 1], p[n + m + 1 :]
-        return (_simulate(b[::-1], np.r_[1.0, a[::-1]], x0, tt, uu) - yy) / spread
-
-    p0 = np.concatenate([a0, b0, x_init])
-    # the equation-error start is close: a few Gauss-Newton steps suffice (at most 60 evaluations)
-    sol = least_squares(residual, p0, xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=60)
-    a, b, x0 = sol.x[:n], sol.x[n : n + m + 1], sol.x[n + m + 1 :]
-    num, den = b[::-1].copy(), np.r_[1.0, a[::-1]]
-    nrmse = float(np.linalg.norm(_simulate(num, den, x0, tt, uu) - yy) / spread)
-    return LtiFit(num, den, x0, nrmse)
 
 
-def _initial_state(b: Array, a: Array, t: Array, u: Array, y: Array) -> Array:
-    """The initial state that best matches the first samples, given the equation-error model (linear in x0)."""
-    num, den = b[::-1], np.r_[1.0, a[::-1]]
+#: Output-error searches from the best starts (by their cost): more than one, so that one poor
+#: equation-error start does not decide the fit.
+SEARCHES = 3
+
+
+def _output_error(problem: _Problem, starts: list[Array]) -> tuple[Array, bool]:
+    ranked = sorted(starts, key=problem.cost)
+    best: tuple[float, Array, bool] | None = None
+    for a0 in ranked[:SEARCHES]:
+        sol = least_squares(
+            problem.residual,
+            a0,
+            method="lm",
+            x_scale="jac",
+            xtol=1e-12,
+            ftol=1e-12,
+            gtol=1e-12,
+            max_nfev=200 * (problem.n + 1),
+        )
+        cost = float(np.sum(sol.fun**2))
+        if best is None or cost < best[0]:
+            best = (cost, np.asarray(sol.x, dtype=np.float64), bool(sol.status > 0))
+    assert best is not None
+    return best[1], best[2]
+
+
+def _initial_state(num: Array, den: Array, t: Array, u: Array, y: Array) -> Array:
+    """The initial state (tf2ss coordinates, at t[0]) that best matches the data, given num/den (linear in x0)."""
     n = den.size - 1
-    k = min(t.size, 200)
-    base = _simulate(num, den, np.zeros(n), t[:k], u[:k])
-    cols = [_simulate(np.zeros_like(num), den, np.eye(n)[i], t[:k], np.zeros(k)) for i in range(n)]
-    x0, *_ = np.linalg.lstsq(np.column_stack(cols), y[:k] - base, rcond=None)
-    return np.asarray(x0, dtype=np.float64)
+    base = _simulate(num, den, np.zeros(n), t, u)
+    zero = np.zeros_like(u)
+    cols = [_simulate(num, den, np.eye(n)[i], t, zero) for i in range(n)]
+    return _scaled_lstsq(np.column_stack(cols), y - base)
 
 
 def identify_joints(t: ArrayLike, U: ArrayLike, Y: ArrayLike, order: tuple[int, int] = (0, 2)) -> list[LtiFit]:
@@ -240,9 +491,13 @@ def papers_case(t1: float = 30.0) -> list[CaseRow]:
     rows = []
     for label, c in controllers:
         tr = simulate(arm, c, (0.0, t1), theta0=[0.0, 0.0], method="DOP853", rtol=1e-10, atol=1e-12, t_eval=ts)
-        fits = identify_joints(tr.t, tr.tau, tr.theta)
-        step = np.full(tr.t.size, c.target[0])
-        closed = identify(tr.t, step, tr.theta[:, 0])
+        with warnings.catch_warnings():
+            # the reduced models are meant to miss the coupled nonlinear arm: that is the finding, and each
+            # fit's warning attribute keeps the figures
+            warnings.simplefilter("ignore", IdentificationWarning)
+            fits = identify_joints(tr.t, tr.tau, tr.theta)
+            step = np.full(tr.t.size, c.target[0])
+            closed = identify(tr.t, step, tr.theta[:, 0])
         num, den = np.array([printed.B10]), np.array([1.0, printed.A11, printed.A10])
         y = _simulate(num, den, np.zeros(2), tr.t, tr.tau[:, 0])
         spread = float(np.linalg.norm(tr.theta[:, 0] - tr.theta[:, 0].mean()))

@@ -17,6 +17,8 @@ from numpy.typing import ArrayLike, NDArray
 from .. import _core
 from ..errors import InvalidArgumentError, ShapeError
 from ..systems import BuiltinSystem
+from ._checks import algorithm as _algorithm
+from ._checks import finite_result, flag, floats, number, optional_floats, result_size
 
 __all__ = [
     "ALGORITHMS",
@@ -38,10 +40,8 @@ ALGORITHMS: tuple[str, ...] = ("auto", "recursive", "cholesky")
 
 
 def _vector(name: str, x: ArrayLike) -> NDArray[np.float64]:
-    try:
-        v = np.asarray(x, dtype=np.float64)
-    except (TypeError, ValueError) as e:
-        raise InvalidArgumentError(f"{name}: cannot be read as an array of floats ({e})") from None
+    # non-finite entries are left to the core, whose message names the entry and the rule (> 0, finite)
+    v = floats(name, x, finite=False)
     if v.ndim != 1:
         raise ShapeError(f"{name}: expected a 1-d array (one entry per link), got shape {v.shape}")
     return v
@@ -53,26 +53,26 @@ def absolute_to_relative(x: ArrayLike) -> NDArray[np.float64]:
     ``q[..., 0] = theta[..., 0]``, ``q[..., k] = theta[..., k] - theta[..., k-1]``.
     Shape ``(n,)`` or ``(B, n)``, returned alike.
     """
-    return _core.chain_convert("absolute-to-relative", x)
+    return _core.chain_convert("absolute-to-relative", floats("x", x))
 
 
 def relative_to_absolute(x: ArrayLike) -> NDArray[np.float64]:
     """Relative joint angles (or rates, or accelerations) to absolute ones:
     ``theta[..., k] = q[..., 0] + ... + q[..., k]``. Shape ``(n,)`` or ``(B, n)``."""
-    return _core.chain_convert("relative-to-absolute", x)
+    return _core.chain_convert("relative-to-absolute", floats("x", x))
 
 
 def torque_relative_to_absolute(x: ArrayLike) -> NDArray[np.float64]:
     """Joint (motor) torques T to the absolute generalized forces tau:
     ``tau[k] = T[k] - T[k+1]`` (``tau[n-1] = T[n-1]``), by virtual work
     ``sum tau . dtheta = sum T . dq``. Shape ``(n,)`` or ``(B, n)``."""
-    return _core.chain_convert("torque-relative-to-absolute", x)
+    return _core.chain_convert("torque-relative-to-absolute", floats("x", x))
 
 
 def torque_absolute_to_relative(x: ArrayLike) -> NDArray[np.float64]:
     """Absolute generalized forces tau to joint torques T:
     ``T[k] = tau[k] + ... + tau[n-1]``. Shape ``(n,)`` or ``(B, n)``."""
-    return _core.chain_convert("torque-absolute-to-relative", x)
+    return _core.chain_convert("torque-absolute-to-relative", floats("x", x))
 
 
 class PlanarChain:
@@ -131,11 +131,7 @@ class PlanarChain:
             raise InvalidArgumentError("masses: the chain needs at least one link")
         if lens.shape != m.shape:
             raise ShapeError(f"lengths: has {lens.size} entries but masses has {m.size}; give one length per link")
-        try:
-            gg = float(g)
-        except (TypeError, ValueError):
-            raise InvalidArgumentError(f"g: must be a finite number, got {g!r}") from None
-        self._core = _core.CorePlanarChain(m.tolist(), lens.tolist(), gg)
+        self._core = _core.CorePlanarChain(m.tolist(), lens.tolist(), number("g", g))
 
     # -- parameters -------------------------------------------------------------
 
@@ -170,41 +166,49 @@ class PlanarChain:
         Row i is the outer end of link i: rows 0..n-2 are the joints after the
         base (which is at the origin), row n-1 is the end effector.
         """
-        return self._core.positions(theta)
+        return finite_result("positions", "theta", self._core.positions(floats("theta", theta)))
 
     def end_effector(self, theta: ArrayLike) -> NDArray[np.float64]:
         """The end effector ``sum_j l_j (cos theta_j, sin theta_j)``, shape ``(2,)`` (or ``(B, 2)``)."""
-        return self._core.end_effector(theta)
+        return finite_result("end_effector", "theta", self._core.end_effector(floats("theta", theta)))
 
     def velocities(self, theta: ArrayLike, dtheta: ArrayLike) -> NDArray[np.float64]:
         """Velocities of the masses, shape ``(n, 2)`` (or ``(B, n, 2)``)."""
-        return self._core.velocities(theta, dtheta)
+        return finite_result(
+            "velocities", "dtheta", self._core.velocities(floats("theta", theta), floats("dtheta", dtheta))
+        )
 
     def kinetic_energy(self, theta: ArrayLike, dtheta: ArrayLike) -> float | NDArray[np.float64]:
         """``sum_i m_i |v_i|^2 / 2``: a float, or shape ``(B,)``."""
-        return self._core.kinetic_energy(theta, dtheta)
+        return finite_result(
+            "kinetic_energy", "dtheta", self._core.kinetic_energy(floats("theta", theta), floats("dtheta", dtheta))
+        )
 
     def potential_energy(self, theta: ArrayLike) -> float | NDArray[np.float64]:
         """``g sum_i m_i y_i`` (zero at the base height): a float, or shape ``(B,)``."""
-        return self._core.potential_energy(theta)
+        return finite_result("potential_energy", "theta", self._core.potential_energy(floats("theta", theta)))
 
     def energy(self, theta: ArrayLike, dtheta: ArrayLike) -> float | NDArray[np.float64]:
         """Kinetic plus potential energy: a float, or shape ``(B,)``."""
-        return self._core.energy(theta, dtheta)
+        return finite_result(
+            "energy", "dtheta", self._core.energy(floats("theta", theta), floats("dtheta", dtheta))
+        )
 
     # -- the terms of the equations of motion -----------------------------------
 
     def mass_matrix(self, theta: ArrayLike) -> NDArray[np.float64]:
         """``M(theta)``, symmetric positive definite, shape ``(n, n)`` (or ``(B, n, n)``)."""
-        return self._core.mass_matrix(theta)
+        th = floats("theta", theta)
+        result_size("mass_matrix", th, self.n * self.n)
+        return finite_result("mass_matrix", "theta", self._core.mass_matrix(th))
 
     def bias(self, theta: ArrayLike, dtheta: ArrayLike) -> NDArray[np.float64]:
         """Coriolis/centrifugal ``c(theta, theta')``, shape ``(n,)`` (or ``(B, n)``)."""
-        return self._core.bias(theta, dtheta)
+        return finite_result("bias", "dtheta", self._core.bias(floats("theta", theta), floats("dtheta", dtheta)))
 
     def gravity(self, theta: ArrayLike) -> NDArray[np.float64]:
         """Gravity ``G(theta)``, shape ``(n,)`` (or ``(B, n)``)."""
-        return self._core.gravity(theta)
+        return finite_result("gravity", "theta", self._core.gravity(floats("theta", theta)))
 
     def forward_dynamics(
         self, theta: ArrayLike, dtheta: ArrayLike, tau: ArrayLike | None = None, algorithm: Algorithm = "auto"
@@ -223,12 +227,17 @@ class PlanarChain:
             links, the recursion otherwise (the fastest at every n measured,
             ``docs/models.md``).
         """
-        return self._core.forward_dynamics(theta, dtheta, tau, algorithm)
+        th, alg = floats("theta", theta), _algorithm(algorithm, ALGORITHMS)
+        if alg == "cholesky":
+            result_size("forward_dynamics (cholesky)", th, self.n * self.n)
+        dd = self._core.forward_dynamics(th, floats("dtheta", dtheta), optional_floats("tau", tau), alg)
+        return finite_result("forward_dynamics", "dtheta and tau", dd)
 
     def inverse_dynamics(self, theta: ArrayLike, dtheta: ArrayLike, ddtheta: ArrayLike) -> NDArray[np.float64]:
         """``tau = M theta'' + c + G`` by the O(n) Newton-Euler recursion (in closed form for two links),
         shape ``(n,)`` (or ``(B, n)``)."""
-        return self._core.inverse_dynamics(theta, dtheta, ddtheta)
+        tau = self._core.inverse_dynamics(floats("theta", theta), floats("dtheta", dtheta), floats("ddtheta", ddtheta))
+        return finite_result("inverse_dynamics", "dtheta and ddtheta", tau)
 
     # -- linearisation ----------------------------------------------------------
 
@@ -237,13 +246,13 @@ class PlanarChain:
     ) -> NDArray[np.float64]:
         """``df/dy`` of ``y' = f(y) = [theta', theta'']`` at ``y = [theta, theta']``,
         exact (dual numbers), shape ``(2n, 2n)`` (or ``(B, 2n, 2n)``)."""
-        return self._core.state_jacobian(theta, dtheta, tau, algorithm)
+        return self._jacobian("state_jacobian", 4 * self.n * self.n, theta, dtheta, tau, algorithm)
 
     def input_jacobian(
         self, theta: ArrayLike, dtheta: ArrayLike, tau: ArrayLike | None = None, algorithm: Algorithm = "auto"
     ) -> NDArray[np.float64]:
         """``df/dtau``: zero above, ``M^-1`` below; shape ``(2n, n)`` (or ``(B, 2n, n)``)."""
-        return self._core.input_jacobian(theta, dtheta, tau, algorithm)
+        return self._jacobian("input_jacobian", 2 * self.n * self.n, theta, dtheta, tau, algorithm)
 
     def linearize(
         self, theta: ArrayLike, dtheta: ArrayLike, tau: ArrayLike | None = None, algorithm: Algorithm = "auto"
@@ -251,33 +260,41 @@ class PlanarChain:
         """``(A, B)`` of ``dy' = A dy + B dtau`` about the given state (see
         :meth:`state_jacobian`, :meth:`input_jacobian`)."""
         return (
-            self._core.state_jacobian(theta, dtheta, tau, algorithm),
-            self._core.input_jacobian(theta, dtheta, tau, algorithm),
+            self._jacobian("state_jacobian", 4 * self.n * self.n, theta, dtheta, tau, algorithm),
+            self._jacobian("input_jacobian", 2 * self.n * self.n, theta, dtheta, tau, algorithm),
         )
+
+    def _jacobian(
+        self, which: str, size: int, theta: ArrayLike, dtheta: ArrayLike, tau: ArrayLike | None, algorithm: str
+    ) -> NDArray[np.float64]:
+        th, alg = floats("theta", theta), _algorithm(algorithm, ALGORITHMS)
+        result_size(which, th, size)
+        jac = getattr(self._core, which)(th, floats("dtheta", dtheta), optional_floats("tau", tau), alg)
+        return finite_result(which, "dtheta and tau", jac)
 
     # -- coordinates ------------------------------------------------------------
 
     def to_relative(self, theta: ArrayLike) -> NDArray[np.float64]:
         """Absolute angles (rates, accelerations) to relative joint ones, see :func:`absolute_to_relative`."""
-        return _core.chain_convert("absolute-to-relative", theta, self.n, "theta")
+        return _core.chain_convert("absolute-to-relative", floats("theta", theta), self.n, "theta")
 
     def to_absolute(self, q: ArrayLike) -> NDArray[np.float64]:
         """Relative joint angles (rates, accelerations) to absolute ones, see :func:`relative_to_absolute`."""
-        return _core.chain_convert("relative-to-absolute", q, self.n, "q")
+        return _core.chain_convert("relative-to-absolute", floats("q", q), self.n, "q")
 
     def torque_to_absolute(self, torque: ArrayLike) -> NDArray[np.float64]:
         """Joint torques to absolute generalized forces, see :func:`torque_relative_to_absolute`."""
-        return _core.chain_convert("torque-relative-to-absolute", torque, self.n, "torque")
+        return _core.chain_convert("torque-relative-to-absolute", floats("torque", torque), self.n, "torque")
 
     def torque_to_relative(self, tau: ArrayLike) -> NDArray[np.float64]:
         """Absolute generalized forces to joint torques, see :func:`torque_absolute_to_relative`."""
-        return _core.chain_convert("torque-absolute-to-relative", tau, self.n, "tau")
+        return _core.chain_convert("torque-absolute-to-relative", floats("tau", tau), self.n, "tau")
 
     # -- as a system ------------------------------------------------------------
 
     def state(self, theta: ArrayLike, dtheta: ArrayLike) -> NDArray[np.float64]:
         """The system state ``y = [theta, theta']``, shape ``(2n,)``."""
-        th, dth = np.asarray(theta, dtype=np.float64), np.asarray(dtheta, dtype=np.float64)
+        th, dth = floats("theta", theta), floats("dtheta", dtheta)
         if th.shape != (self.n,) or dth.shape != (self.n,):
             raise ShapeError(f"theta, dtheta: expected shape ({self.n},) each, got {th.shape} and {dth.shape}")
         return np.concatenate([th, dth])
@@ -331,15 +348,16 @@ class ArmSystem(BuiltinSystem):
         relative: bool = False,
         base_angle: float = 0.0,
     ) -> None:
-        if algorithm not in ALGORITHMS:
-            raise InvalidArgumentError(f"algorithm: expected one of {ALGORITHMS}, got {algorithm!r}")
+        if not isinstance(chain, PlanarChain):
+            raise InvalidArgumentError(f"chain: expected a PlanarChain, got {type(chain).__name__}")
+        _algorithm(algorithm, ALGORITHMS)
         t = np.zeros(chain.n) if tau is None else _vector("tau", tau)
         if t.shape != (chain.n,):
             raise ShapeError(f"tau: expected shape ({chain.n},), one entry per link, got {t.shape}")
         self.chain = chain
         self.tau = t
-        self.relative = bool(relative)
-        self.base_angle = float(base_angle)
+        self.relative = flag("relative", relative)
+        self.base_angle = number("base_angle", base_angle)
         self._core = _core.CoreSystem.planar_arm(
             chain._core, np.ascontiguousarray(t), algorithm, self.relative, self.base_angle
         )

@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidArgumentError, ShapeError
 from ..systems import LinearSystem
+from ._checks import finite_result, floats, number
 
 __all__ = ["PRINTED", "ClosedForm", "JointSolution", "LinearArm", "PrintedValue", "compare_printed"]
 
@@ -252,13 +253,7 @@ def compare_printed(arm: LinearArm | None = None) -> list[dict[str, object]]:
 
 
 def _finite(name: str, x: float) -> float:
-    try:
-        v = float(x)
-    except (TypeError, ValueError):
-        raise InvalidArgumentError(f"{name}: must be a finite number, got {x!r}") from None
-    if not math.isfinite(v):
-        raise InvalidArgumentError(f"{name}: must be finite, got {v}")
-    return v
+    return number(name, x)
 
 
 class LinearArm:
@@ -316,11 +311,9 @@ class LinearArm:
         self.B20 = _finite("B20", B20)
         self.T1 = _finite("T1", T1)
         self.T2 = _finite("T2", T2)
-        y = np.asarray(y0, dtype=np.float64)
+        y = floats("y0", y0)
         if y.shape != (4,):
             raise ShapeError(f"y0: expected shape (4,), (e1, e2, e3, e4), got {y.shape}")
-        if not np.all(np.isfinite(y)):
-            raise InvalidArgumentError(f"y0: entries must be finite, got {y.tolist()}")
         self.y0 = y
 
     @classmethod
@@ -365,9 +358,9 @@ class LinearArm:
 
     def closed_form(self, y0: ArrayLike | None = None) -> ClosedForm:
         """The closed-form solution of both joints from ``y0`` (default ``self.y0``)."""
-        y = self.y0 if y0 is None else np.asarray(y0, dtype=np.float64)
+        y = self.y0 if y0 is None else floats("y0", y0)
         if y.shape != (4,):
-            raise ShapeError(f"y0: expected shape (4,), got {y.shape}")
+            raise ShapeError(f"y0: expected shape (4,), (e1, e2, e3, e4), got {y.shape}")
         j1 = JointSolution.solve(self.A10, self.A11, self.B10 * self.T1, float(y[0]), float(y[1]))
         j2 = JointSolution.solve(self.A20, self.A21, self.B20 * self.T2, float(y[2]), float(y[3]))
         return ClosedForm(j1, j2)
@@ -376,9 +369,10 @@ class LinearArm:
         """The exact state at the times ``t``: shape ``(4,)`` for a scalar t,
         ``(4, m)`` for m times (the layout of :attr:`rkarm.OdeResult.y`)."""
         form = self.closed_form(y0)
-        tt = np.asarray(t, dtype=np.float64)
-        if not np.all(np.isfinite(tt)):
-            raise InvalidArgumentError("t: times must be finite")
-        x1, v1 = form.joint1(tt)
-        x3, v3 = form.joint2(tt)
-        return np.stack([x1, v1, x3, v3])
+        tt = floats("t", t)
+        if tt.ndim > 1:
+            raise ShapeError(f"t: expected a scalar or a 1-d array of times, got shape {tt.shape}")
+        with np.errstate(over="ignore", invalid="ignore"):
+            x1, v1 = form.joint1(tt)
+            x3, v3 = form.joint2(tt)
+        return finite_result("exact", "t (the solution grows beyond the floating-point range)", np.stack([x1, v1, x3, v3]))

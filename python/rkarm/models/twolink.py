@@ -26,7 +26,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import _core
-from ..errors import InvalidArgumentError, ShapeError
+from ..errors import ShapeError
+from ._checks import finite_result, flag, floats, number
 from .chain import Algorithm, ArmSystem, PlanarChain
 
 __all__ = ["TwoLinkArm", "TwoLinkTerms", "printed_terms"]
@@ -63,23 +64,14 @@ class TwoLinkTerms:
 
 
 def _pair(name: str, x: ArrayLike) -> NDArray[np.float64]:
-    try:
-        v = np.asarray(x, dtype=np.float64)
-    except (TypeError, ValueError) as e:
-        raise InvalidArgumentError(f"{name}: cannot be read as an array of floats ({e})") from None
+    v = floats(name, x)
     if v.ndim not in (1, 2) or v.shape[-1] != 2:
         raise ShapeError(f"{name}: expected shape (2,) for one state or (B, 2) for a batch, got shape {v.shape}")
     return v
 
 
 def _positive(name: str, x: float) -> float:
-    try:
-        v = float(x)
-    except (TypeError, ValueError):
-        raise InvalidArgumentError(f"{name}: must be a finite number > 0, got {x!r}") from None
-    if not (math.isfinite(v) and v > 0.0):
-        raise InvalidArgumentError(f"{name}: must be finite and > 0, got {v}")
-    return v
+    return number(name, x, positive=True)
 
 
 def _value(x: NDArray[np.float64]) -> Value:
@@ -98,6 +90,8 @@ def printed_terms(
     Misprints included; see :meth:`TwoLinkArm.terms` for the computed ones.
     """
     qq = _pair("q", q)
+    M1, M2, d1, d2 = (_positive(k, v) for k, v in (("M1", M1), ("M2", M2), ("d1", d1), ("d2", d2)))
+    g = number("g", g)
     q1, q2 = qq[..., 0], qq[..., 1]
     c2, s2 = np.cos(q2), np.sin(q2)
     d12 = M2 * d2**2 + M2 * d1 * d2 * c2
@@ -160,12 +154,9 @@ class TwoLinkArm:
     ) -> None:
         self.M1, self.M2 = _positive("M1", M1), _positive("M2", M2)
         self.d1, self.d2 = _positive("d1", d1), _positive("d2", d2)
-        try:
-            self.g = float(g)
-        except (TypeError, ValueError):
-            raise InvalidArgumentError(f"g: must be a finite number, got {g!r}") from None
+        self.g = number("g", g)
         self.chain = PlanarChain([self.M1, self.M2], [self.d1, self.d2], self.g)
-        self.upright = bool(upright)
+        self.upright = flag("upright", upright)
         #: The absolute angle of link 1 at q1 = 0.
         self.base_angle = math.pi / 2 if self.upright else -math.pi / 2
 
@@ -179,28 +170,28 @@ class TwoLinkArm:
 
         Shape (2,) or (B, 2). For rates and accelerations use :meth:`rates_to_chain` (no base angle).
         """
-        return _core.chain_convert("relative-to-absolute", q, 2, "q") + self.base_angle
+        return _core.chain_convert("relative-to-absolute", floats("q", q), 2, "q") + self.base_angle
 
     def rates_to_chain(self, dq: ArrayLike) -> NDArray[np.float64]:
         """Joint rates (or accelerations) to absolute ones: ``(q1', q1' + q2')``."""
-        return _core.chain_convert("relative-to-absolute", dq, 2, "dq")
+        return _core.chain_convert("relative-to-absolute", floats("dq", dq), 2, "dq")
 
     def from_chain(self, theta: ArrayLike) -> NDArray[np.float64]:
         """The chain's absolute angles to joint angles ``(theta_1 - base, theta_2 - theta_1)``."""
-        theta = np.asarray(theta, dtype=np.float64) - self.base_angle
+        theta = floats("theta", theta) - self.base_angle
         return _core.chain_convert("absolute-to-relative", theta, 2, "theta")
 
     def rates_from_chain(self, dtheta: ArrayLike) -> NDArray[np.float64]:
         """Absolute rates (or accelerations) to joint ones ``(theta_1', theta_2' - theta_1')``."""
-        return _core.chain_convert("absolute-to-relative", dtheta, 2, "dtheta")
+        return _core.chain_convert("absolute-to-relative", floats("dtheta", dtheta), 2, "dtheta")
 
     def torques_to_chain(self, T: ArrayLike) -> NDArray[np.float64]:
         """Joint torques ``(T1, T2)`` to the chain's generalized forces ``(T1 - T2, T2)``."""
-        return _core.chain_convert("torque-relative-to-absolute", T, 2, "T")
+        return _core.chain_convert("torque-relative-to-absolute", floats("T", T), 2, "T")
 
     def torques_from_chain(self, tau: ArrayLike) -> NDArray[np.float64]:
         """The chain's generalized forces to joint torques ``(tau_1 + tau_2, tau_2)``."""
-        return _core.chain_convert("torque-absolute-to-relative", tau, 2, "tau")
+        return _core.chain_convert("torque-absolute-to-relative", floats("tau", tau), 2, "tau")
 
     # -- dynamics in joint coordinates ------------------------------------------
 
@@ -208,7 +199,7 @@ class TwoLinkArm:
         """``D(q) = J^T M(theta) J`` with ``J = [[1, 0], [1, 1]]``, shape (2, 2) or (B, 2, 2)."""
         m = self.chain.mass_matrix(self.to_chain(q))
         j = np.array([[1.0, 0.0], [1.0, 1.0]])
-        return np.asarray(np.einsum("ki,...kl,lj->...ij", j, m, j))
+        return finite_result("mass_matrix", "q", np.asarray(np.einsum("ki,...kl,lj->...ij", j, m, j)))
 
     def inverse_dynamics(self, q: ArrayLike, dq: ArrayLike, ddq: ArrayLike) -> NDArray[np.float64]:
         """Joint torques ``T = D q'' + h + G``, from the chain's inverse dynamics. Shape (2,) or (B, 2)."""

@@ -1,0 +1,99 @@
+"""Argument checks shared by the arm models: what every model method does with its inputs before the core
+sees them, and with the core's result before the user does.
+
+The classes of bad input (docs/reliability.md, "Identification"): text, booleans or complex numbers where
+numbers belong; NaN or infinite entries; results that overflow although the inputs are finite (huge
+masses, lengths or rates); results too large to allocate (huge n with an (n, n) result). Each raises an
+:mod:`rkarm.errors` exception naming the argument and what to change; shapes are checked by the core
+(:class:`~rkarm.errors.ShapeError`, naming the argument and the expected shape).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, TypeVar
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..errors import InvalidArgumentError
+
+#: The largest result (entries) a model method allocates: an (n, n) matrix per state beyond this is a
+#: request for several gigabytes, refused with a message instead of an out-of-memory abort.
+MAX_RESULT_ENTRIES = 100_000_000
+
+_NUMERIC_KINDS = "fiuO"
+
+R = TypeVar("R")
+
+
+def floats(name: str, x: ArrayLike, *, finite: bool = True) -> NDArray[np.float64]:
+    """``x`` as a float array; text, booleans and complex numbers are refused, and with ``finite`` NaN and
+    infinite entries (the message names ``name`` and the first bad entry)."""
+    if x is None:
+        raise InvalidArgumentError(f"{name}: missing (None); give an array of floats")
+    raw = np.asarray(x)
+    if raw.dtype.kind not in _NUMERIC_KINDS:
+        raise InvalidArgumentError(f"{name}: expected real numbers, got {_kind(raw.dtype)}; give floats")
+    try:
+        v = np.asarray(raw, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise InvalidArgumentError(f"{name}: cannot be read as an array of floats ({e})") from None
+    if finite and not np.all(np.isfinite(v)):
+        bad = np.argwhere(~np.isfinite(v))[0]
+        where = f" (entry {tuple(int(i) for i in bad)})" if v.ndim > 1 else f" (entry {int(bad[0])})" if v.ndim else ""
+        value = v[tuple(bad)] if v.ndim else v
+        raise InvalidArgumentError(f"{name}: entries must be finite, found {value}{where}; replace NaN and inf")
+    return v
+
+
+def optional_floats(name: str, x: ArrayLike | None) -> NDArray[np.float64] | None:
+    return None if x is None else floats(name, x)
+
+
+def number(name: str, x: Any, *, positive: bool = False) -> float:
+    """A finite real number (``positive``: and > 0); text and booleans are refused."""
+    need = "a finite number > 0" if positive else "a finite number"
+    if isinstance(x, str | bytes | bool | np.bool_) or not isinstance(x, int | float | np.integer | np.floating):
+        raise InvalidArgumentError(f"{name}: must be {need}, got {x!r}")
+    v = float(x)
+    if not math.isfinite(v) or (positive and v <= 0.0):
+        raise InvalidArgumentError(f"{name}: must be {need}, got {v}")
+    return v
+
+
+def flag(name: str, x: Any) -> bool:
+    if not isinstance(x, bool | np.bool_):
+        raise InvalidArgumentError(f"{name}: must be True or False, got {x!r}")
+    return bool(x)
+
+
+def algorithm(x: Any, allowed: tuple[str, ...]) -> str:
+    if not isinstance(x, str) or x not in allowed:
+        raise InvalidArgumentError(f"algorithm: expected one of {allowed}, got {x!r}")
+    return x
+
+
+def result_size(what: str, states: NDArray[np.float64], per_state: int) -> None:
+    """Refuse a result of more than :data:`MAX_RESULT_ENTRIES` entries before it is allocated."""
+    count = (int(np.prod(states.shape[:-1])) if states.ndim > 1 else 1) * per_state
+    if count > MAX_RESULT_ENTRIES:
+        raise InvalidArgumentError(
+            f"{what}: the result would have {count:.3g} entries ({8 * count / 2**30:.3g} GiB), more than "
+            f"{MAX_RESULT_ENTRIES:.3g}; use fewer links or a smaller batch (forward_dynamics with "
+            "algorithm='recursive' needs no (n, n) matrix)"
+        )
+
+
+def finite_result(what: str, inputs: str, r: R) -> R:
+    """The core's result, or :class:`InvalidArgumentError` when finite inputs gave inf or NaN (overflow)."""
+    if isinstance(r, float | np.ndarray) and not np.all(np.isfinite(r)):
+        raise InvalidArgumentError(
+            f"{what}: the result overflows (inf or NaN) for these finite inputs; reduce the magnitudes of "
+            f"{inputs} or of the masses and lengths"
+        )
+    return r
+
+
+def _kind(dtype: np.dtype[Any]) -> str:
+    return {"U": "text", "S": "bytes", "b": "booleans", "c": "complex numbers"}.get(dtype.kind, str(dtype))

@@ -32,7 +32,10 @@ def floats(name: str, x: ArrayLike, *, finite: bool = True) -> NDArray[np.float6
     infinite entries (the message names ``name`` and the first bad entry)."""
     if x is None:
         raise InvalidArgumentError(f"{name}: missing (None); give an array of floats")
-    raw = np.asarray(x)
+    try:
+        raw = np.asarray(x)
+    except (TypeError, ValueError) as e:  # ragged nesting, objects numpy cannot hold
+        raise InvalidArgumentError(f"{name}: cannot be read as an array of floats ({e})") from None
     if raw.dtype.kind not in _NUMERIC_KINDS:
         raise InvalidArgumentError(f"{name}: expected real numbers, got {_kind(raw.dtype)}; give floats")
     try:

@@ -3,14 +3,19 @@
 model per joint, G(s) = B0 / (s^2 + A1 s + A0) (their form (5.6)).
 
 :func:`identify` fits, per joint, a transfer function of order (m, n)
-(numerator degree m, denominator degree n, monic) to sampled data: first by
-equation error (least squares on y^(n) + a_{n-1} y^(n-1) + ... + a_0 y =
-b_m u^(m) + ... + b_0 u with derivatives by finite differences), then by
-output error (the model's simulated response, initial state included, against
-the data, by SciPy's ``least_squares``). It reports the parameters, the fit
-(normalised RMS error of the response) and, with several joints, the
+(numerator degree m, denominator degree n, monic) to equally spaced samples.
+Starts for the denominator come from equation error without differencing the
+noisy data (the ODE integrated n times, and through state-variable filters),
+from finite differences, and from data-free guesses; the output-error search
+(the model's simulated response, initial state included, against the data,
+SciPy's ``least_squares`` over the denominator with the numerator and the
+initial state solved linearly) runs from the best three and keeps the best.
+It reports the parameters, the fit (normalised RMS error of the response),
+the noise level estimated from the data and, with several joints, the
 decoupling error: how much of a joint's motion the other joints' inputs
-account for.
+account for. A fit the data do not support (not converged, NRMSE above 0.7,
+residual more than 3 times the noise level, a coefficient's standard error
+above half its size) is returned with an :class:`~rkarm.errors.IdentificationWarning`.
 
 >>> import numpy as np
 >>> from rkarm.models import LinearArm
@@ -247,7 +252,7 @@ def _integral_start(t: Array, u: Array, y: Array, m: int, n: int) -> Array:
 def _filter_start(t: Array, u: Array, y: Array, m: int, n: int, lam: float) -> Array:
     """State-variable filter: the ODE through 1/(s + lam)^n, so that s^k/(s + lam)^n y (k <= n) are
     filtered derivatives; the filter's own free responses absorb the initial conditions."""
-    L = np.poly(np.full(n, -lam))
+    L = np.asarray(np.poly(np.full(n, -lam)), dtype=np.float64)
     h = float(t[1] - t[0])
     fy, fu = _filtered(L, h, y, n), _filtered(L, h, u, m + 1)
     top = y - fy[:, :n] @ L[1:][::-1]  # s^n/L y = y - sum l_j s^j/L y
@@ -268,7 +273,7 @@ def _starts(t: Array, u: Array, y: Array, m: int, n: int) -> list[Array]:
     found = [_integral_start(t, u, y, m, n), _difference_start(t, u, y, m, n)]
     found += [_filter_start(t, u, y, m, n, lam) for lam in rates]
     # data-free guesses: n poles at one rate, over the time scales the record can show
-    found += [np.poly(np.full(n, -r))[1:][::-1] for r in rates]
+    found += [np.asarray(np.poly(np.full(n, -r))[1:][::-1], dtype=np.float64) for r in rates]
     return [a for a in found if np.all(np.isfinite(a))]
 
 
@@ -337,8 +342,7 @@ def _verdict(converged: bool, nrmse: float, residual: float, noise: float, stder
     worst = float(np.max(stderr)) if stderr.size else 0.0
     if not np.isfinite(worst) or worst > STDERR_LIMIT:
         problems.append(
-            f"a coefficient's standard error is {100 * worst:.3g} % of its size: the data do not determine "
-            "the model"
+            f"a coefficient's standard error is {100 * worst:.3g} % of its size: the data do not determine the model"
         )
     if not problems:
         return ""

@@ -44,7 +44,12 @@ def floats(name: str, x: ArrayLike, *, finite: bool = True) -> NDArray[np.float6
         raise InvalidArgumentError(f"{name}: cannot be read as an array of floats ({e})") from None
     if finite and not np.all(np.isfinite(v)):
         bad = np.argwhere(~np.isfinite(v))[0]
-        where = f" (entry {tuple(int(i) for i in bad)})" if v.ndim > 1 else f" (entry {int(bad[0])})" if v.ndim else ""
+        if v.ndim == 2:  # a batch of states, one per row
+            where = f" (batch entry {int(bad[0])}, entry {int(bad[1])})"
+        elif v.ndim:
+            where = f" (entry {', '.join(str(int(i)) for i in bad)})"
+        else:
+            where = ""
         value = v[tuple(bad)] if v.ndim else v
         raise InvalidArgumentError(f"{name}: entries must be finite, found {value}{where}; replace NaN and inf")
     return v

@@ -190,9 +190,7 @@ class PlanarChain:
 
     def energy(self, theta: ArrayLike, dtheta: ArrayLike) -> float | NDArray[np.float64]:
         """Kinetic plus potential energy: a float, or shape ``(B,)``."""
-        return finite_result(
-            "energy", "dtheta", self._core.energy(floats("theta", theta), floats("dtheta", dtheta))
-        )
+        return finite_result("energy", "dtheta", self._core.energy(floats("theta", theta), floats("dtheta", dtheta)))
 
     # -- the terms of the equations of motion -----------------------------------
 

@@ -375,4 +375,6 @@ class LinearArm:
         with np.errstate(over="ignore", invalid="ignore"):
             x1, v1 = form.joint1(tt)
             x3, v3 = form.joint2(tt)
-        return finite_result("exact", "t (the solution grows beyond the floating-point range)", np.stack([x1, v1, x3, v3]))
+        return finite_result(
+            "exact", "t (the solution grows beyond the floating-point range)", np.stack([x1, v1, x3, v3])
+        )

@@ -209,8 +209,13 @@ class _Problem:
         self.spread = float(np.linalg.norm(y - y.mean())) or 1.0
 
     def basis(self, a: Array) -> Array:
+        """The columns of the model's response for the denominator coefficients a (a NaN column where the
+        discretisation itself overflows: a denominator far outside what the record can show)."""
         with np.errstate(all="ignore"):
-            return _filtered(np.r_[1.0, a[::-1]], self.h, self.u, self.m + 1)
+            try:
+                return _filtered(np.r_[1.0, a[::-1]], self.h, self.u, self.m + 1)
+            except (np.linalg.LinAlgError, ValueError):
+                return np.full((self.y.size, self.m + 1 + self.n), np.nan)
 
     def residual(self, a: Array) -> Array:
         B = self.basis(a)
@@ -377,9 +382,14 @@ def identify(t: ArrayLike, u: ArrayLike, y: ArrayLike, order: tuple[int, int] = 
     m, n = order
     _check(tt, uu, yy, m, n)
     _check_rank(tt, uu, yy, m, n)
-    problem = _Problem(tt, uu, yy, m, n)
-    a, converged = _output_error(problem, _starts(tt, uu, yy, m, n))
-    num = problem.numerator(a)[::-1].copy()
+    # the search runs in the time unit of the record's length, so that its scaling does not depend on
+    # the data's time unit; s = sigma / span turns the coefficients back (a_k span^(k-n), b_k likewise)
+    span = float(tt[-1] - tt[0])
+    tau = (tt - tt[0]) / span
+    problem = _Problem(tau, uu, yy, m, n)
+    a_tau, converged = _output_error(problem, _starts(tau, uu, yy, m, n))
+    a = a_tau * span ** (np.arange(n) - n)
+    num = (problem.numerator(a_tau) * span ** (np.arange(m + 1) - n))[::-1].copy()
     den = np.r_[1.0, a[::-1]]
     x0 = _initial_state(num, den, tt, uu, yy)
     y_fit = _simulate(num, den, x0, tt, uu)
@@ -387,7 +397,7 @@ def identify(t: ArrayLike, u: ArrayLike, y: ArrayLike, order: tuple[int, int] = 
     residual = float(np.linalg.norm(y_fit - yy) / np.sqrt(max(tt.size - (m + 1 + 2 * n), 1)))
     noise = _noise_level(yy)
     with np.errstate(all="ignore"):
-        stderr = _relative_stderr(problem, a)
+        stderr = _relative_stderr(problem, a_tau)
     message = _verdict(converged, nrmse, residual, noise, stderr)
     if message:
         warnings.warn(message, IdentificationWarning, stacklevel=2)
@@ -414,6 +424,8 @@ def _output_error(problem: _Problem, starts: list[Array]) -> tuple[Array, bool]:
     ranked = sorted(starts, key=problem.cost)
     best: tuple[float, Array, bool] | None = None
     for a0 in ranked[:SEARCHES]:
+        if not np.all(np.isfinite(problem.basis(a0))):  # a response that overflows: no search from there
+            continue
         sol = least_squares(
             problem.residual,
             a0,
@@ -427,7 +439,11 @@ def _output_error(problem: _Problem, starts: list[Array]) -> tuple[Array, bool]:
         cost = float(np.sum(sol.fun**2))
         if best is None or cost < best[0]:
             best = (cost, np.asarray(sol.x, dtype=np.float64), bool(sol.status > 0))
-    assert best is not None
+    if best is None:
+        raise InvalidArgumentError(
+            f"order ({problem.m}, {problem.n}): no start gives a response that stays finite over the record; "
+            "check the data's scale and sample times, or lower the order"
+        )
     return best[1], best[2]
 
 
@@ -451,7 +467,13 @@ def identify_joints(t: ArrayLike, U: ArrayLike, Y: ArrayLike, order: tuple[int, 
     n = order[1]
     rms = np.sqrt(np.mean(uu**2, axis=0))
     for i in range(uu.shape[1]):
-        fit = identify(tt, uu[:, i], yy[:, i], order)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", IdentificationWarning)
+            fit = identify(tt, uu[:, i], yy[:, i], order)
+        for w in caught:  # say which joint (other warnings pass on as they came)
+            category = IdentificationWarning if issubclass(w.category, IdentificationWarning) else w.category
+            text = f"joint {i}: {w.message}" if category is IdentificationWarning else str(w.message)
+            warnings.warn(text, category, stacklevel=2)
         dy = _derivatives(tt, yy[:, i], n)
         X = np.column_stack([-dy[k] for k in range(n)] + [uu[:, j] for j in range(uu.shape[1])])
         coef, *_ = np.linalg.lstsq(X, dy[n], rcond=None)

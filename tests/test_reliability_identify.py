@@ -110,3 +110,18 @@ def test_unequal_sample_times_are_refused() -> None:
     t = np.sort(np.random.default_rng(6).uniform(0, 20, 2001))
     with pytest.raises(InvalidArgumentError, match="equally spaced"):
         identify(t, np.ones_like(t), np.sin(t))
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        ((T, "ab", Y), "u: cannot be read"),
+        ((T, np.ones_like(T), [True] * T.size), "y: cannot be read"),
+        ((T, np.ones_like(T), Y, ("a", 2)), "order: expected two integers"),
+        ((T, np.ones_like(T), Y, (0, 2, 1)), "order: expected two integers"),
+        ((T, np.ones_like(T), np.column_stack([Y, Y])), "three 1-d arrays"),
+    ],
+)
+def test_bad_arguments_name_themselves(args, match) -> None:
+    with pytest.raises(InvalidArgumentError, match=match):
+        identify(*args)

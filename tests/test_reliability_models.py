@@ -24,6 +24,8 @@ hostile = st.one_of(
     st.lists(st.lists(any_float, min_size=1, max_size=3), min_size=1, max_size=3),
     st.lists(st.text(max_size=2), min_size=1, max_size=3),
     st.complex_numbers(allow_nan=False, allow_infinity=False),
+    st.integers(),  # beyond 2**1024 no float holds it
+    st.lists(st.integers(), min_size=1, max_size=3),
 )
 
 

@@ -378,8 +378,8 @@ def identify(t: ArrayLike, u: ArrayLike, y: ArrayLike, order: tuple[int, int] = 
         :data:`NOISE_FACTOR` times the noise level estimated from the data, or a coefficient's standard
         error exceeds :data:`STDERR_LIMIT` of its size.
     """
-    tt, uu, yy = (np.asarray(a, dtype=np.float64) for a in (t, u, y))
-    m, n = order
+    tt, uu, yy = (_data(name, a) for name, a in (("t", t), ("u", u), ("y", y)))
+    m, n = _order(order)
     _check(tt, uu, yy, m, n)
     _check_rank(tt, uu, yy, m, n)
     # the search runs in the time unit of the record's length, so that its scaling does not depend on
@@ -402,6 +402,26 @@ def identify(t: ArrayLike, u: ArrayLike, y: ArrayLike, order: tuple[int, int] = 
     if message:
         warnings.warn(message, IdentificationWarning, stacklevel=2)
     return LtiFit(num, den, x0, nrmse, converged=converged, noise_level=noise, warning=message)
+
+
+def _data(name: str, x: ArrayLike) -> Array:
+    try:
+        raw = np.asarray(x)
+        if raw.dtype.kind not in "fiuO":
+            raise TypeError(f"got {raw.dtype}")
+        return np.asarray(raw, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError) as e:
+        raise InvalidArgumentError(f"{name}: cannot be read as an array of real numbers ({e}); give floats") from None
+
+
+def _order(order: object) -> tuple[int, int]:
+    if (
+        not isinstance(order, tuple | list)
+        or len(order) != 2
+        or not all(isinstance(k, int | np.integer) and not isinstance(k, bool) for k in order)
+    ):
+        raise InvalidArgumentError(f"order: expected two integers (m, n), got {order!r}")
+    return int(order[0]), int(order[1])
 
 
 def _check_rank(t: Array, u: Array, y: Array, m: int, n: int) -> None:

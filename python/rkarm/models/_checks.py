@@ -34,13 +34,13 @@ def floats(name: str, x: ArrayLike, *, finite: bool = True) -> NDArray[np.float6
         raise InvalidArgumentError(f"{name}: missing (None); give an array of floats")
     try:
         raw = np.asarray(x)
-    except (TypeError, ValueError) as e:  # ragged nesting, objects numpy cannot hold
+    except (TypeError, ValueError, OverflowError) as e:  # ragged nesting, objects numpy cannot hold
         raise InvalidArgumentError(f"{name}: cannot be read as an array of floats ({e})") from None
     if raw.dtype.kind not in _NUMERIC_KINDS:
         raise InvalidArgumentError(f"{name}: expected real numbers, got {_kind(raw.dtype)}; give floats")
     try:
         v = np.asarray(raw, dtype=np.float64)
-    except (TypeError, ValueError) as e:
+    except (TypeError, ValueError, OverflowError) as e:
         raise InvalidArgumentError(f"{name}: cannot be read as an array of floats ({e})") from None
     if finite and not np.all(np.isfinite(v)):
         bad = np.argwhere(~np.isfinite(v))[0]
@@ -64,7 +64,10 @@ def number(name: str, x: Any, *, positive: bool = False) -> float:
     need = "a finite number > 0" if positive else "a finite number"
     if isinstance(x, str | bytes | bool | np.bool_) or not isinstance(x, int | float | np.integer | np.floating):
         raise InvalidArgumentError(f"{name}: must be {need}, got {x!r}")
-    v = float(x)
+    try:
+        v = float(x)
+    except OverflowError:  # an integer beyond the floating-point range
+        raise InvalidArgumentError(f"{name}: must be {need}, got an integer of {len(str(x))} digits") from None
     if not math.isfinite(v) or (positive and v <= 0.0):
         raise InvalidArgumentError(f"{name}: must be {need}, got {v}")
     return v

@@ -288,6 +288,11 @@ def simulate(
     """
     from .scenarios import ReducedArmScenario, Scenario
 
+    if isinstance(arm, dict | str):
+        raise InvalidArgumentError(
+            f"simulate: the first argument is a {type(arm).__name__}; give a Scenario (rkarm.load_scenario(...) "
+            "takes a file, a shipped name or a dict and checks it) or a PlanarChain with a controller and t_span"
+        )
     if isinstance(arm, ReducedArmScenario):
         raise InvalidArgumentError(
             f"{arm.name}: a reduced-arm scenario has no controller; use its .simulate() (or `rkarm run`)"

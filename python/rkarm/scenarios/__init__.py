@@ -18,8 +18,9 @@ from __future__ import annotations
 import copy
 import functools
 import math
+import re
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -27,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..control import LAWS, Controller, Quintic
-from ..errors import RkarmError, UnknownMethodError
+from ..errors import InvalidArgumentError, RkarmError, UnknownMethodError
 from ..methods import method
 from ..models import PlanarChain
 
@@ -38,8 +39,20 @@ HERE = Path(__file__).resolve().parent
 _S = TypeVar("_S", bound="_ScenarioFile")
 
 
-class ScenarioError(RkarmError, ValueError):
-    """A scenario file is malformed: the message names the file, the key and the expected form."""
+class ScenarioError(InvalidArgumentError):
+    """A scenario file is malformed: the message names the file, the key and the expected form.
+
+    ``key`` is the dotted key at fault (None when the file as a whole is), so that
+    :func:`load_scenario` can add the line it is on."""
+
+    def __init__(self, message: str, key: str | None = None) -> None:
+        super().__init__(message)
+        self.key = key
+
+
+def _fail(where: str, key: str, text: str) -> ScenarioError:
+    """The error for one key: ``<where>: key '<key>' <text>``."""
+    return ScenarioError(f"{where}: key '{key}' {text}", key)
 
 
 # key -> (expected form, required); tables are checked one by one
@@ -144,55 +157,169 @@ def _check_table(
     for key in data:
         if key not in schema:
             known = ", ".join(sorted(schema))
-            raise ScenarioError(f"{where}: unknown key '{_join(table, key)}'; the keys of this table are: {known}")
+            raise ScenarioError(
+                f"{where}: unknown key '{_join(table, key)}'; the keys of this table are: {known}", _join(table, key)
+            )
     for key, (form, required) in schema.items():
         full = _join(table, key)
         if key not in data:
             if required:
-                raise ScenarioError(f"{where}: missing key '{full}' ({_FORMS[form]})")
+                raise ScenarioError(f"{where}: missing key '{full}' ({_FORMS[form]})", table or None)
             continue
         if not _fits(form, data[key]):
-            raise ScenarioError(f"{where}: key '{full}' must be {_FORMS[form]}, got {data[key]!r}")
+            raise _fail(where, full, f"must be {_FORMS[form]}, got {_show(data[key])}")
 
 
 def _join(table: str, key: str) -> str:
     return f"{table}.{key}" if table else key
 
 
+def _show(v: Any) -> str:
+    """A value as the message shows it: short (a list of 100 000 entries is not printed whole)."""
+    text = repr(v)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _finite(x: Any) -> bool:
+    return math.isfinite(x)
+
+
+def _positive(x: Any) -> bool:
+    return math.isfinite(x) and x > 0
+
+
+def _check_entries(where: str, key: str, v: Any, ok: Any, what: str) -> None:
+    """Each entry of a number or list ``v`` must pass ``ok`` (``what`` says what passes)."""
+    for i, x in enumerate(v if isinstance(v, list) else [v]):
+        if not ok(x):
+            if isinstance(v, list):
+                raise ScenarioError(f"{where}: key '{key}': entry {i} is {x!r}; entries must be {what}", key)
+            raise _fail(where, key, f"is {x!r}; entries must be {what}")
+
+
+def _check_arm(where: str, table: str, arm: dict[str, Any]) -> None:
+    """Masses and lengths finite and > 0 (a massless or zero-length link makes M singular), g finite."""
+    for key in ("masses", "lengths"):
+        _check_entries(where, f"{table}.{key}", arm[key], _positive, "finite and > 0")
+    if not arm["masses"]:
+        raise _fail(where, f"{table}.masses", "must have at least one entry (one per link)")
+    if "gravity" in arm and not _finite(arm["gravity"]):
+        raise _fail(where, f"{table}.gravity", f"must be a finite number (m/s^2), got {arm['gravity']!r}")
+
+
+def _check_controller_values(where: str, c: dict[str, Any]) -> None:
+    """The core's rules (control/law.rs), checked at load so that a bad file fails before a run."""
+    for key in ("kp", "kd", "ki", "lambda", "k"):
+        if key in c:
+            _check_entries(where, f"controller.{key}", c[key], _finite, "finite")
+    if "phi" in c:
+        _check_entries(where, "controller.phi", c["phi"], lambda x: _finite(x) and x >= 0, ">= 0 (0: sign function)")
+    if "torque_limit" in c:
+        _check_entries(where, "controller.torque_limit", c["torque_limit"], lambda x: x > 0, "> 0 (inf: no limit)")
+    if "period" in c and not _positive(c["period"]):
+        raise _fail(where, "controller.period", f"must be a finite time > 0 (s), got {c['period']!r}")
+    if "model" in c:
+        _check_arm(where, "controller.model", c["model"])
+
+
+def _check_state_values(where: str, data: dict[str, Any]) -> None:
+    _check_entries(where, "target.theta", data["target"]["theta"], _finite, "finite (rad)")
+    for k in ("theta", "dtheta", "integral"):
+        if k in data["initial"]:
+            _check_entries(where, f"initial.{k}", data["initial"][k], _finite, "finite")
+    target = data["target"]
+    if "duration" in target and not _positive(target["duration"]):
+        raise _fail(where, "target.duration", f"must be a finite time > 0 (s), got {target['duration']!r}")
+    if "start" in target and not _finite(target["start"]):
+        raise _fail(where, "target.start", f"must be a finite time (s), got {target['start']!r}")
+
+
 def _validate_simulation(where: str, sim: dict[str, Any]) -> None:
-    if len(sim["t_span"]) != 2 or not sim["t_span"][1] > sim["t_span"][0]:
-        raise ScenarioError(f"{where}: key 'simulation.t_span' must be [t0, t1] with t1 > t0, got {sim['t_span']}")
+    span = sim["t_span"]
+    if len(span) != 2 or not all(_finite(t) for t in span) or not span[1] > span[0]:
+        raise _fail(where, "simulation.t_span", f"must be [t0, t1], finite, with t1 > t0 (s), got {_show(span)}")
     if "h" in sim and ("rtol" in sim or "atol" in sim):
-        raise ScenarioError(f"{where}: keys 'simulation.h' and 'simulation.rtol'/'atol' exclude each other")
+        raise ScenarioError(
+            f"{where}: keys 'simulation.h' and 'simulation.rtol'/'atol' exclude each other; keep h (fixed steps) "
+            "or rtol/atol (error control)",
+            "simulation.h",
+        )
     for key in ("h", "rtol", "atol", "output_step"):
-        if key in sim and not (math.isfinite(sim[key]) and sim[key] > 0):
-            raise ScenarioError(f"{where}: key 'simulation.{key}' must be a number > 0, got {sim[key]}")
+        if key in sim and not _positive(sim[key]):
+            raise _fail(where, f"simulation.{key}", f"must be a finite number > 0, got {sim[key]!r}")
     if "method" in sim:
         try:
             method(sim["method"])
         except UnknownMethodError as exc:
-            raise ScenarioError(f"{where}: key 'simulation.method': {exc}") from None
+            raise ScenarioError(
+                f"{where}: key 'simulation.method': {exc} (`rkarm methods` lists them)", "simulation.method"
+            ) from None
 
 
 def _validate_reduced(where: str, data: dict[str, Any]) -> None:
     for table in ("", "arm", "initial", "simulation", "outputs"):
         if table == "" or table in data:
             _check_table(where, table, data if table == "" else data[table], _REDUCED_SCHEMA)
+    for key, v in data["arm"].items():
+        if not _finite(v):
+            raise _fail(where, f"arm.{key}", f"must be a finite number, got {v!r}")
     if len(data["initial"]["e"]) != 4:
-        raise ScenarioError(f"{where}: key 'initial.e' must have 4 entries (e1, e2, e3, e4)")
+        raise _fail(where, "initial.e", "must have 4 entries (e1, e2, e3, e4)")
+    _check_entries(where, "initial.e", data["initial"]["e"], _finite, "finite")
     _validate_simulation(where, data["simulation"])
+    _check_outputs(where, data)
 
 
-def _validate(where: str, data: dict[str, Any], changed: set[str] | None = None) -> None:
+def _check_outputs(where: str, data: dict[str, Any]) -> None:
+    fmt = data.get("outputs", {}).get("format", "csv")
+    if fmt not in ("csv", "parquet"):
+        raise _fail(where, "outputs.format", f'must be "csv" or "parquet", got {fmt!r}')
+
+
+def _check_lengths(where: str, data: dict[str, Any]) -> None:
+    n = len(data["arm"]["masses"])
+    vectors = [("arm.lengths", data["arm"]["lengths"]), ("target.theta", data["target"]["theta"])]
+    vectors += [(f"initial.{k}", data["initial"][k]) for k in ("theta", "dtheta", "integral") if k in data["initial"]]
+    for k in ("kp", "kd", "ki", "lambda", "k", "phi", "torque_limit"):
+        if isinstance(data["controller"].get(k), list):
+            vectors.append((f"controller.{k}", data["controller"][k]))
+    model = data["controller"].get("model")
+    if model is not None:
+        vectors += [("controller.model.masses", model["masses"]), ("controller.model.lengths", model["lengths"])]
+    for key, v in vectors:
+        if len(v) != n:
+            raise _fail(where, key, f"has {len(v)} entries; the arm has {n} links (arm.masses): give {n}")
+
+
+def _check_law(where: str, c: dict[str, Any]) -> None:
+    law = c["law"]
+    if law not in LAWS:
+        raise _fail(where, "controller.law", f"must be one of {', '.join(sorted(LAWS))}; got {law!r}")
+    needed, foreign = (("lambda", "k", "phi"), ("kp", "kd", "ki")) if law == "sliding-mode" else (("kp", "kd"), ())
+    for key in needed:
+        if key not in c:
+            raise ScenarioError(
+                f"{where}: missing key 'controller.{key}' (a number or a list), needed by {law!r}", "controller"
+            )
+    for key in (*foreign, *(("lambda", "k", "phi") if law != "sliding-mode" else ())):
+        if key in c:
+            raise _fail(where, f"controller.{key}", f"does not belong to the law {law!r}; its gains are {needed}")
+    if law == "pd-gravity" and "ki" in c:
+        raise _fail(where, "controller.ki", "is not allowed: the law 'pd-gravity' has no integral gain; use 'pid'")
+
+
+def _validate(where: str, data: Any, changed: set[str] | None = None) -> None:
     """Raise ScenarioError unless ``data`` is a valid scenario. With ``changed``, the tables of a
     validated scenario that were overridden: the others keep their checked forms, so only these
     tables are checked key by key (the cross-table checks always run)."""
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{where}: a scenario must be a table of keys (a dict), got {type(data).__name__}")
     kind = data.get("kind", "chain")
     if kind == "reduced-arm":
         _validate_reduced(where, data)
         return
     if kind != "chain":
-        raise ScenarioError(f'{where}: key \'kind\' must be "chain" (default) or "reduced-arm", got {kind!r}')
+        raise _fail(where, "kind", f'must be "chain" (default) or "reduced-arm", got {_show(kind)}')
     data = {k: v for k, v in data.items() if k != "kind"}
     _check_table(where, "", data)
     for table in ("arm", "controller", "target", "initial", "simulation", "outputs"):
@@ -200,38 +327,25 @@ def _validate(where: str, data: dict[str, Any], changed: set[str] | None = None)
             _check_table(where, table, data[table])
     if "model" in data["controller"] and (changed is None or "controller" in changed):
         _check_table(where, "controller.model", data["controller"]["model"])
-    n = len(data["arm"]["masses"])
-    vectors = [("arm.lengths", data["arm"]["lengths"]), ("target.theta", data["target"]["theta"])]
-    vectors += [(f"initial.{k}", data["initial"][k]) for k in ("theta", "dtheta", "integral") if k in data["initial"]]
-    for k in ("kp", "kd", "ki", "lambda", "k", "phi", "torque_limit"):
-        if isinstance(data["controller"].get(k), list):
-            vectors.append((f"controller.{k}", data["controller"][k]))
-    for key, v in vectors:
-        if len(v) != n:
-            raise ScenarioError(f"{where}: key '{key}' has {len(v)} entries; the arm has {n} links (arm.masses)")
-    law = data["controller"]["law"]
-    if law not in LAWS:
-        raise ScenarioError(f"{where}: key 'controller.law' must be one of {sorted(LAWS)}, got {law!r}")
-    needed, foreign = (("lambda", "k", "phi"), ("kp", "kd", "ki")) if law == "sliding-mode" else (("kp", "kd"), ())
-    for key in needed:
-        if key not in data["controller"]:
-            raise ScenarioError(f"{where}: missing key 'controller.{key}' (a number or a list), needed by {law!r}")
-    for key in (*foreign, *(("lambda", "k", "phi") if law != "sliding-mode" else ())):
-        if key in data["controller"]:
-            raise ScenarioError(f"{where}: key 'controller.{key}' does not belong to the law {law!r}")
-    if law == "pd-gravity" and "ki" in data["controller"]:
-        raise ScenarioError(f"{where}: key 'controller.ki': the law 'pd-gravity' has no integral gain")
+    _check_lengths(where, data)
+    _check_law(where, data["controller"])
+    if changed is None or "arm" in changed:
+        _check_arm(where, "arm", data["arm"])
+    if changed is None or "controller" in changed:
+        _check_controller_values(where, data["controller"])
+    if changed is None or "target" in changed or "initial" in changed:
+        _check_state_values(where, data)
     if changed is None or "simulation" in changed:
         _validate_simulation(where, data["simulation"])
     target = data["target"]
     if "path" in target:
         if target["path"] != "quintic":
-            raise ScenarioError(f"{where}: key 'target.path' must be \"quintic\" (or absent for a set point)")
+            raise _fail(where, "target.path", f'must be "quintic" (or absent for a set point), got {target["path"]!r}')
         if "duration" not in target:
-            raise ScenarioError(f"{where}: missing key 'target.duration' (a number > 0), needed by the quintic path")
-    fmt = data.get("outputs", {}).get("format", "csv")
-    if fmt not in ("csv", "parquet"):
-        raise ScenarioError(f'{where}: key \'outputs.format\' must be "csv" or "parquet", got {fmt!r}')
+            raise ScenarioError(
+                f"{where}: missing key 'target.duration' (a number > 0), needed by the quintic path", "target"
+            )
+    _check_outputs(where, data)
 
 
 @dataclass(frozen=True)
@@ -240,6 +354,19 @@ class _ScenarioFile:
 
     data: dict[str, Any]
     path: Path | None = None
+    #: Set by rkarm's loaders, which have validated ``data``; a scenario built by hand is validated here.
+    _checked: bool = field(default=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if not self._checked:
+            _validate(f"{type(self).__name__}(...)", self.data)
+            expected = "reduced-arm" if isinstance(self, ReducedArmScenario) else "chain"
+            if self.data.get("kind", "chain") != expected:
+                raise ScenarioError(
+                    f"{type(self).__name__}(...): key 'kind' is {self.data.get('kind')!r}; use rkarm.load_scenario(data), "
+                    "which picks the class",
+                    "kind",
+                )
 
     @property
     def name(self) -> str:
@@ -302,14 +429,25 @@ class _ScenarioFile:
         the result is validated like a file (an unknown key or a wrong form raises ScenarioError)."""
         # Copy only the tables on the overridden paths: scenarios are never changed in place, so the
         # copy shares the rest (a batch of thousands of runs pays for its overrides, not for deep copies).
+        if not isinstance(overrides, dict):
+            raise ScenarioError(
+                f"overrides: expected a dict of dotted keys and values, got {type(overrides).__name__}; "
+                'e.g. {"controller.kp": [40, 40, 40]}'
+            )
         data = dict(self.data)
         for dotted, value in overrides.items():
-            parts = dotted.split(".")
+            parts = dotted.split(".") if isinstance(dotted, str) else []
+            if not parts or not all(parts):
+                raise ScenarioError(
+                    f"override {dotted!r}: expected a dotted scenario key such as 'controller.kp' (a string)"
+                )
             node = data
             for p in parts[:-1]:
                 child = node.get(p, {})
                 if not isinstance(child, dict):
-                    raise ScenarioError(f"override '{dotted}': '{p}' is not a table")
+                    raise ScenarioError(
+                        f"override '{dotted}': '{p}' is a value, not a table; override '{p}' itself", dotted
+                    )
                 child = dict(child)
                 node[p] = child
                 node = child
@@ -321,7 +459,7 @@ class _ScenarioFile:
                 data["simulation"].pop("h", None)
         where = f"{self.path or self.name} (with overrides)"
         _validate(where, data, changed={dotted.split(".")[0] for dotted in overrides})
-        return type(self)(data, self.path)
+        return type(self)(data, self.path, _checked=True)
 
 
 @dataclass(frozen=True)
@@ -460,23 +598,98 @@ def names() -> list[str]:
     return sorted(p.stem for p in HERE.glob("*.toml"))
 
 
-def load_scenario(path_or_name: str | Path) -> Any:
-    """A scenario from a file path or a shipped name (see :func:`names`): a :class:`Scenario`, or a
-    :class:`ReducedArmScenario` for ``kind = "reduced-arm"``."""
-    p = Path(path_or_name)
-    if not p.exists():
-        shipped = HERE / f"{path_or_name}.toml"
-        if shipped.exists():
-            p = shipped
-        elif p.suffix == ".toml" or p.parent != Path("."):
-            raise ScenarioError(f"{p}: no such file")
-        else:
-            raise ScenarioError(f"no scenario named '{path_or_name}'; the shipped ones are: {', '.join(names())}")
+def load_scenario(path_or_name: str | Path | dict[str, Any]) -> Any:
+    """A scenario from a file path or a shipped name (see :func:`names`), or from a dict with the
+    content of a scenario file: a :class:`Scenario`, or a :class:`ReducedArmScenario` for
+    ``kind = "reduced-arm"``. Everything is checked here (forms, lengths, values, the method and
+    the law), so a scenario that loads can be run; errors are :class:`ScenarioError` naming the
+    file, the key and its line."""
+    if isinstance(path_or_name, dict):
+        return _from_data(path_or_name, None, "<scenario dict>")
+    if not isinstance(path_or_name, str | Path):
+        raise ScenarioError(
+            f"load_scenario: expected a file path, a shipped scenario name or a dict, "
+            f"got {type(path_or_name).__name__}"
+        )
+    p = _find(path_or_name)
+    text = read_toml_text(p, ScenarioError, "scenario file")
+    data = parse_toml(text, p, ScenarioError)
     try:
-        data = tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{p}: not valid TOML: {exc}") from None
-    _validate(str(p), data)
+        return _from_data(data, p, str(p))
+    except ScenarioError as exc:
+        line = key_line(text, exc.key) if exc.key else None
+        if line is None:
+            raise
+        raise ScenarioError(str(exc).replace(f"{p}: ", f"{p}:{line}: ", 1), exc.key) from None
+
+
+def _find(path_or_name: str | Path) -> Path:
+    p = Path(path_or_name)
+    if p.exists():
+        return p
+    shipped = HERE / f"{path_or_name}.toml"
+    if isinstance(path_or_name, str) and "/" not in path_or_name and shipped.exists():
+        return shipped
+    if p.suffix == ".toml" or p.parent != Path("."):
+        raise ScenarioError(f"{p}: no such file; check the path (or give a shipped name: {', '.join(names())})")
+    raise ScenarioError(f"no scenario named '{path_or_name}'; the shipped ones are: {', '.join(names())}")
+
+
+def _from_data(data: Any, p: Path | None, where: str) -> Any:
+    _validate(where, data)
     if data.get("kind") == "reduced-arm":
-        return ReducedArmScenario(data, p)
-    return Scenario(data, p)
+        return ReducedArmScenario(data, p, _checked=True)
+    return Scenario(data, p, _checked=True)
+
+
+def read_toml_text(p: Path, error: type[RkarmError], what: str) -> str:
+    """The text of a TOML file, or ``error`` naming the file and what to change (a directory, an
+    unreadable file, bytes that are not UTF-8)."""
+    if p.is_dir():
+        raise error(f"{p}: is a directory; give a {what} (.toml) inside it")
+    try:
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise error(f"{p}: cannot read the {what}: {exc.strerror or exc}") from None
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise error(
+            f"{p}:{line}: not UTF-8 (byte 0x{raw[exc.start]:02x} at offset {exc.start}); TOML files are UTF-8: "
+            "save the file as UTF-8"
+        ) from None
+
+
+def parse_toml(text: str, p: Path | str, error: type[RkarmError]) -> dict[str, Any]:
+    """``tomllib.loads`` with its failures as ``error``: a syntax error with its line, and a document
+    nested too deeply for the parser (tomllib recurses once per level)."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        found = re.search(r"at line (\d+)", str(exc))
+        at = f"{p}:{found.group(1)}" if found else f"{p}"
+        raise error(f"{at}: not valid TOML: {exc}; fix the syntax there") from None
+    except RecursionError:
+        raise error(f"{p}: nested too deeply to read (arrays or tables inside each other); flatten it") from None
+
+
+def key_line(text: str, dotted: str) -> int | None:
+    """The line (1-based) where the dotted key is set (or its table begins), or None: enough for
+    the keys of a scenario file (``key = ...`` under ``[table]``, or ``table.key = ...``)."""
+    table, _, key = dotted.rpartition(".")
+    current = ""
+    header = None
+    for number, raw in enumerate(text.splitlines(), 1):
+        line = raw.strip()
+        if line.startswith("["):
+            current = line.strip("[]").split("]")[0].strip().replace(" ", "")
+            if current == dotted:
+                header = number
+            continue
+        name = line.split("=", 1)[0].strip().replace(" ", "").strip('"')
+        if "=" in line and _join(current, name) == dotted:
+            return number
+        if "=" in line and not table and current == "" and name == key:
+            return number
+    return header

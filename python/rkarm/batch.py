@@ -31,7 +31,7 @@ from . import _core
 from .errors import Interrupted, InvalidArgumentError
 from .methods import Method
 from .methods import method as find_method
-from .scenarios import Scenario, _fits
+from .scenarios import Scenario, ScenarioError, _fits
 from .simulation import METRIC_NAMES, adaptive_spec, scenario_stepping
 
 __all__ = ["BatchResult", "simulate_batch"]
@@ -151,15 +151,46 @@ class BatchResult:
         return int(np.flatnonzero(ok)[np.argmin(score[ok])])
 
 
-def _runs(overrides: Mapping[str, Sequence[Any]] | Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+_OVERRIDES_FORM = '{"controller.kp": [v1, v2, ...]} (N values per key) or a list of N dicts'
+
+
+def _runs(overrides: Any) -> list[dict[str, Any]]:
     """Per-run override dicts from {key: [N values]} or from a list of N dicts."""
     if isinstance(overrides, Mapping):
+        for k, v in overrides.items():
+            _check_key(k)
+            if isinstance(v, str | bytes | Mapping) or not isinstance(v, Sequence | np.ndarray):
+                raise InvalidArgumentError(
+                    f"overrides[{k!r}]: expected a list of values, one per run, got {type(v).__name__}; "
+                    f"give {_OVERRIDES_FORM}"
+                )
         lengths = {k: len(v) for k, v in overrides.items()}
         if len(set(lengths.values())) > 1:
             raise InvalidArgumentError(f"overrides: every key needs the same number of values, got {lengths}")
         count = next(iter(lengths.values()), 0)
         return [{k: _plain(v[i]) for k, v in overrides.items()} for i in range(count)]
+    if isinstance(overrides, str | bytes) or not isinstance(overrides, Sequence):
+        raise InvalidArgumentError(f"overrides: expected {_OVERRIDES_FORM}, got {type(overrides).__name__}")
+    for i, o in enumerate(overrides):
+        if not isinstance(o, Mapping):
+            raise InvalidArgumentError(f"overrides[{i}]: expected a dict of dotted keys, got {type(o).__name__}")
+        for k in o:
+            _check_key(k)
     return [{k: _plain(v) for k, v in o.items()} for o in overrides]
+
+
+def _check_key(key: Any) -> None:
+    if not isinstance(key, str) or not all(key.split(".")):
+        raise InvalidArgumentError(f"overrides: {key!r} is not a dotted scenario key such as 'controller.kp'")
+
+
+def _check_threads(threads: Any) -> int:
+    """The core's thread count: None (all cores) as 0, else an integer >= 1."""
+    if threads is None:
+        return 0
+    if isinstance(threads, bool) or not isinstance(threads, int | np.integer) or threads < 1:
+        raise InvalidArgumentError(f"threads: expected an integer >= 1, or None for all cores; got {threads!r}")
+    return int(threads)
 
 
 def _plain(v: Any) -> Any:
@@ -200,7 +231,7 @@ def simulate_batch(
         Keep each run's states and torques at these times (memory N x m x 3n); by default only
         metrics and final states are kept.
     threads : int, optional
-        Worker threads (default: all cores).
+        Worker threads, an integer >= 1 (default None: all cores).
     progress : bool
         A progress bar with runs/s and the time left.
 
@@ -209,6 +240,9 @@ def simulate_batch(
     rkarm.errors.Interrupted
         On Ctrl-C; ``.partial`` is the :class:`BatchResult` with the finished runs (status -2 for the others).
     """
+    if not isinstance(base, Scenario):
+        raise InvalidArgumentError(f"base: expected a Scenario (rkarm.load_scenario(...)), got {type(base).__name__}")
+    n_threads = _check_threads(threads)
     runs = _runs(overrides)
     if not runs:
         raise InvalidArgumentError("overrides: give at least one run")
@@ -222,7 +256,7 @@ def simulate_batch(
     call = _with_progress if progress else _plain_call
     try:
         raw = call(
-            len(runs), lambda cb: _core.simulate_batch(m._core, loops, t0, t1, u0, step, adaptive, te, threads or 0, cb)
+            len(runs), lambda cb: _core.simulate_batch(m._core, loops, t0, t1, u0, step, adaptive, te, n_threads, cb)
         )
     except Interrupted as exc:
         partial = _result(exc.partial, n, runs) if isinstance(exc.partial, dict) else None
@@ -244,12 +278,24 @@ _LAW_GAINS = {
 
 def _scenario_runs(base: Scenario, runs: list[dict[str, Any]]) -> _Runs:
     """A scenario per run (any overrides, checked as a file is), its core loop and initial state."""
-    scenarios = [base.with_overrides(o) for o in runs]
+    scenarios = [_run_scenario(base, i, o) for i, o in enumerate(runs)]
     first = scenarios[0]
     if any(sc.n != first.n or sc.t_span != first.t_span for sc in scenarios):
         raise InvalidArgumentError("overrides: every run of a batch needs the same number of links and time span")
     loops = [sc.controller._core_loop(sc.chain, sc.theta0) for sc in scenarios]
     return first, loops, np.array([sc.initial_state for sc in scenarios])
+
+
+def _run_scenario(base: Scenario, i: int, overrides: dict[str, Any]) -> Scenario:
+    try:
+        return base.with_overrides(overrides)
+    except ScenarioError as exc:
+        raise ScenarioError(f"overrides of run {i} ({_short(overrides)}): {exc}", exc.key) from None
+
+
+def _short(v: Any) -> str:
+    text = repr(v)
+    return text if len(text) <= 80 else text[:77] + "..."
 
 
 def _gain_runs(base: Scenario, overrides: Any, runs: list[dict[str, Any]]) -> _Runs | None:

@@ -65,6 +65,43 @@ def _gains(name: str, value: ArrayLike | None, n: int) -> NDArray[np.float64]:
     return a
 
 
+def _check_gain(owner: str, name: str, value: object, n: int | None, positive: bool = False) -> None:
+    """At construction: ``value`` is a number or a flat sequence of numbers (``n`` of them when the
+    target gives n), finite (a torque limit: > 0, inf for none). Strings, nested lists and booleans
+    are refused with what to give instead."""
+    a = _numbers(owner, name, value)
+    if a.ndim == 1 and n is not None and a.size != n:
+        raise ShapeError(
+            f"{owner}: {name}: expected {n} entries (one per joint, as in the target) or one number, got {a.size}"
+        )
+    bad = ~(a > 0) if positive else ~np.isfinite(a)
+    if bad.any():
+        what = "> 0 (inf for no limit)" if positive else "finite"
+        raise InvalidArgumentError(f"{owner}: {name} must be {what}, got {a.tolist()}")
+
+
+def _numbers(owner: str, name: str, value: object) -> NDArray[np.float64]:
+    form = "a number or a sequence of numbers (one per joint)"
+    if isinstance(value, str | bytes | bool | dict) or value is None:
+        raise InvalidArgumentError(f"{owner}: {name} must be {form}, got {value!r}")
+    if isinstance(value, list | tuple) and any(isinstance(x, str | bytes | bool) for x in value):
+        raise InvalidArgumentError(f"{owner}: {name} must be {form}, got {value!r}")
+    try:
+        a = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidArgumentError(f"{owner}: {name} must be {form}, got {value!r}") from None
+    if a.ndim > 1 or (a.ndim == 1 and a.size == 0):
+        raise ShapeError(f"{owner}: {name} must be {form}, got shape {a.shape}")
+    return a
+
+
+def _check_time(owner: str, name: str, value: object, positive: bool) -> None:
+    ok = isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
+    if not ok or not np.isfinite(float(value)) or (positive and not float(value) > 0):  # type: ignore[arg-type]
+        what = "a finite number > 0 (s)" if positive else "a finite number (s)"
+        raise InvalidArgumentError(f"{owner}: {name} must be {what}, got {value!r}")
+
+
 @dataclass(frozen=True)
 class Quintic:
     """A quintic point-to-point path from ``start`` (default: the initial pose)
@@ -75,6 +112,12 @@ class Quintic:
     duration: float
     t0: float = 0.0
     start: tuple[float, ...] | None = None
+
+    def __post_init__(self) -> None:
+        _check_time("Quintic", "duration", self.duration, positive=True)
+        _check_time("Quintic", "t0", self.t0, positive=False)
+        if self.start is not None:
+            _check_gain("Quintic", "start", self.start, None)
 
 
 @dataclass(frozen=True)
@@ -91,6 +134,29 @@ class Controller:
     model: PlanarChain | None = field(default=None, compare=False)
 
     law: LawName = field(default="pid", init=False)
+
+    def __post_init__(self) -> None:
+        owner = type(self).__name__
+        target = _numbers(owner, "target", self.target)
+        n = target.size if target.ndim == 1 else None
+        _check_gain(owner, "target", self.target, n)
+        for name, value in self._gain_fields():
+            _check_gain(owner, name, value, n)
+        if self.torque_limit is not None:
+            _check_gain(owner, "torque_limit", self.torque_limit, n, positive=True)
+        if self.period is not None:
+            _check_time(owner, "period (controller.period)", self.period, positive=True)
+        if self.path is not None and not isinstance(self.path, Quintic):
+            raise InvalidArgumentError(f"{owner}: path must be a rkarm.control.Quintic or None, got {self.path!r}")
+        if self.model is not None and not isinstance(self.model, PlanarChain):
+            raise InvalidArgumentError(
+                f"{owner}: model must be a rkarm.models.PlanarChain (the model the controller believes in) or None, "
+                f"got {type(self.model).__name__}"
+            )
+
+    def _gain_fields(self) -> list[tuple[str, object]]:
+        gains: list[tuple[str, object]] = [("kp", self.kp), ("kd", self.kd)]
+        return gains if self.ki is None else [*gains, ("ki", self.ki)]
 
     @property
     def sampling(self) -> str:
@@ -169,6 +235,7 @@ class PDGravity(Controller):
     def __post_init__(self) -> None:
         if self.ki is not None:
             raise InvalidArgumentError("ki: PD with gravity compensation has no integral gain; use PID for one")
+        super().__post_init__()
 
 
 @dataclass(frozen=True)
@@ -204,8 +271,15 @@ class SlidingMode(Controller):
     law: LawName = field(default="sliding-mode", init=False)
 
     def __post_init__(self) -> None:
-        if self.ki is not None or self.kp != 0.0 or self.kd != 0.0:
+        if self.ki is not None or not _is_zero(self.kp) or not _is_zero(self.kd):
             raise InvalidArgumentError("SlidingMode takes lam, k and phi, not kp, kd, ki")
+        super().__post_init__()
+        phi = _numbers("SlidingMode", "phi", self.phi)
+        if (phi < 0).any():
+            raise InvalidArgumentError(f"SlidingMode: phi must be >= 0 (0 is the sign function), got {phi.tolist()}")
+
+    def _gain_fields(self) -> list[tuple[str, object]]:
+        return [("lam", self.lam), ("k", self.k), ("phi", self.phi)]
 
     def _named_gains(self, n: int) -> dict[str, list[float]]:
         return {
@@ -213,6 +287,11 @@ class SlidingMode(Controller):
             "k": _gains("k", self.k, n).tolist(),
             "phi": _gains("phi", self.phi, n).tolist(),
         }
+
+
+def _is_zero(value: object) -> bool:
+    """kp = kd = 0.0 are SlidingMode's placeholders; anything else given there is a mistake."""
+    return isinstance(value, int | float) and not isinstance(value, bool) and value == 0
 
 
 class ClosedLoopSystem(BuiltinSystem):

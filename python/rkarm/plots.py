@@ -47,6 +47,7 @@ __all__ = [
     "TARGET_COLOR",
     "TRACE_COLOR",
     "animate",
+    "check_figure_path",
     "joint_figure",
     "joints_figure",
     "poses_figure",
@@ -110,6 +111,23 @@ def _positive(name: str, value: object) -> float:
     if not (math.isfinite(v) and v > 0):
         raise InvalidArgumentError(f"{name}: expected a finite positive number, got {value!r}")
     return v
+
+
+def check_figure_path(path: str | Path, what: str = "path") -> Path:
+    """``path`` as a figure file matplotlib can write: a known suffix (png, pdf, svg, ...) and an existing
+    folder, checked before any drawing; otherwise an InvalidArgumentError naming ``what`` and the choices."""
+    p = Path(path)
+    formats = sorted(FigureCanvasAgg.get_supported_filetypes())
+    suffix = p.suffix.lower().lstrip(".")
+    if suffix not in formats:
+        got = f"the suffix .{suffix}" if suffix else "no suffix"
+        choices = ", .".join(formats)
+        raise InvalidArgumentError(f"{what} {str(p)!r}: {got} is not a figure format; end it in one of .{choices}")
+    if p.is_dir():
+        raise InvalidArgumentError(f"{what} {str(p)!r}: is a directory; give a file name such as {p / 'figure.png'}")
+    if not p.parent.is_dir():
+        raise InvalidArgumentError(f"{what} {str(p)!r}: the folder {str(p.parent)!r} does not exist; create it first")
+    return p
 
 
 # -- shared pieces ----------------------------------------------------------------

@@ -21,7 +21,6 @@ import json
 import math
 import os
 import time
-import tomllib
 import uuid
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
@@ -34,7 +33,7 @@ from numpy.typing import NDArray
 from . import __version__
 from .batch import simulate_batch
 from .errors import Interrupted, RkarmError
-from .scenarios import Scenario, ScenarioError, load_scenario
+from .scenarios import Scenario, ScenarioError, load_scenario, parse_toml, read_toml_text
 from .scenarios import names as scenario_names
 from .simulation import METRIC_NAMES
 
@@ -51,7 +50,13 @@ FORMAT = 1
 
 DEFAULT_CHUNK_SIZE = 200
 
-_TOP_KEYS = ("name", "title", "base", "seed", "combine", "chunk_size", "overrides", "parameter", "record", "summary")
+#: The most runs a sweep file may have unless it sets ``max_runs``: a typo in a grid (``num = 1000000``
+#: for two parameters) is refused at load instead of starting 10^12 runs.
+MAX_RUNS = 1_000_000
+
+_TOP_KEYS = (
+    "name", "title", "base", "seed", "combine", "chunk_size", "max_runs", "overrides", "parameter", "record", "summary",
+)  # fmt: skip
 _PARAMETER_KEYS = ("key", "values", "grid", "random", "broadcast", "joint")
 _GRID_KEYS = ("start", "stop", "num")
 _RANDOM_KEYS = {"uniform": ("low", "high"), "loguniform": ("low", "high"), "normal": ("mean", "std")}
@@ -94,8 +99,9 @@ def _flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def _linspace(where: str, key: str, spec: Any) -> list[float]:
-    """``{start, stop, num}`` as ``num`` evenly spaced numbers, both ends included."""
+def _linspace(where: str, key: str, spec: Any, limit: int | None = None) -> list[float]:
+    """``{start, stop, num}`` as ``num`` evenly spaced numbers, both ends included (``num`` at most
+    ``limit``, checked before the numbers are made)."""
     if not isinstance(spec, dict):
         raise SweepError(f"{where}: key '{key}' must be a table {{start = ..., stop = ..., num = ...}}, got {spec!r}")
     for k in spec:
@@ -110,7 +116,16 @@ def _linspace(where: str, key: str, spec: Any) -> list[float]:
             raise SweepError(f"{where}: key '{key}.{k}' must be a finite number, got {v!r}")
     if not _is_int(num) or num < 1:
         raise SweepError(f"{where}: key '{key}.num' must be an integer >= 1, got {num!r}")
+    _check_count(where, f"{key}.num", num, limit)
     return [float(x) for x in np.linspace(float(start), float(stop), int(num))]
+
+
+def _check_count(where: str, key: str, count: int, limit: int | None) -> None:
+    if limit is not None and count > limit:
+        raise SweepError(
+            f"{where}: key '{key}' is {count}, more values than the {limit} runs a sweep may have; "
+            f"give fewer, or raise the cap with max_runs = N at the top of the sweep file"
+        )
 
 
 @dataclass(frozen=True)
@@ -294,18 +309,17 @@ def load_sweep(path: str | Path) -> Sweep:
     SweepError
         A malformed file; the message names the file and the key.
     """
+    if not isinstance(path, str | Path):
+        raise SweepError(f"load_sweep: expected a sweep file path or a shipped sweep name, got {type(path).__name__}")
     p = Path(path)
     if not p.exists():
         shipped = HERE / f"{path}.toml"
-        if shipped.exists():
+        if isinstance(path, str) and "/" not in path and shipped.exists():
             p = shipped
         else:
             known = ", ".join(sorted(q.stem for q in HERE.glob("*.toml")))
-            raise SweepError(f"{p}: no such sweep file (the shipped sweeps are: {known})")
-    try:
-        data = tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise SweepError(f"{p}: not valid TOML: {exc}") from None
+            raise SweepError(f"{p}: no such sweep file; check the path (the shipped sweeps are: {known})")
+    data = parse_toml(read_toml_text(p, SweepError, "sweep file"), p, SweepError)
     return sweep_from_dict(data, where=str(p), root=p.resolve().parent, default_name=p.stem)
 
 
@@ -326,6 +340,8 @@ def sweep_from_dict(
         The name when ``data`` has no ``name``.
     """
     root_dir = Path(root) if root is not None else Path.cwd()
+    if not isinstance(data, dict):
+        raise SweepError(f"{where}: a sweep must be a table of keys (a dict), got {type(data).__name__}")
     for key in data:
         if key not in _TOP_KEYS:
             raise SweepError(f"{where}: unknown key '{key}'; the keys of a sweep file are: {', '.join(_TOP_KEYS)}")
@@ -354,10 +370,14 @@ def sweep_from_dict(
     seed = data.get("seed")
     if seed is not None and (not _is_int(seed) or seed < 0):
         raise SweepError(f"{where}: key 'seed' must be an integer >= 0, got {seed!r}")
+    max_runs = data.get("max_runs", MAX_RUNS)
+    if not _is_int(max_runs) or max_runs < 1:
+        raise SweepError(f"{where}: key 'max_runs' must be an integer >= 1 (default {MAX_RUNS}), got {max_runs!r}")
     entries = data.get("parameter")
     if not isinstance(entries, list) or not entries or not all(isinstance(e, dict) for e in entries):
-        raise SweepError(f"{where}: key 'parameter' must be one or more [[parameter]] tables, got {entries!r}")
-    parameters = [_parameter(where, i, e, base, seed) for i, e in enumerate(entries)]
+        raise SweepError(f"{where}: key 'parameter' must be one or more [[parameter]] tables, got {_short(entries)}")
+    _check_declared_runs(where, entries, combine, max_runs)
+    parameters = [_parameter(where, i, e, base, seed, max_runs) for i, e in enumerate(entries)]
     _check_parameter_set(where, parameters)
     if combine == "zip":
         lengths = {p.label: len(p.values) for p in parameters}
@@ -371,6 +391,12 @@ def sweep_from_dict(
     sweep = Sweep(name, where, base, parameters, combine, chunk_size, metrics, t_eval, summary, title)
     if sweep.n_runs == 0:
         raise SweepError(f"{where}: the sweep has no run")
+    if sweep.n_runs > max_runs:
+        shape = " x ".join(str(k) for k in sweep.shape)
+        raise SweepError(
+            f"{where}: the sweep has {sweep.n_runs} runs ({shape}), more than max_runs = {max_runs}; use fewer values "
+            f'(grid num, random count), combine = "zip", or raise the cap with max_runs = {sweep.n_runs} at the top'
+        )
     try:  # the first run checks what single values cannot (e.g. arm.masses against arm.lengths)
         base.with_overrides(sweep.overrides(0))
     except ScenarioError as exc:
@@ -402,7 +428,38 @@ def _load_base(where: str, data: dict[str, Any], root: Path) -> Scenario:
     return sc
 
 
-def _parameter(where: str, i: int, entry: dict[str, Any], base: Scenario, seed: int | None) -> Parameter:
+def _declared_count(entry: dict[str, Any]) -> int | None:
+    """How many values a [[parameter]] declares (None if it is malformed: _parameter then says how)."""
+    source = entry.get("values", entry.get("grid", entry.get("random")))
+    if isinstance(source, list):
+        return len(source)
+    count = source.get("num", source.get("count")) if isinstance(source, dict) else None
+    return count if _is_int(count) and count >= 1 else None
+
+
+def _check_declared_runs(where: str, entries: list[dict[str, Any]], combine: str, max_runs: int) -> None:
+    """The number of runs from the declared counts, before any value is made or checked (a sweep of
+    10^12 runs is refused at once, not after a million values have been validated)."""
+    counts = [_declared_count(e) for e in entries]
+    if any(c is None for c in counts):
+        return
+    runs = max(counts) if combine == "zip" else math.prod(counts)  # type: ignore[type-var,arg-type]
+    if runs > max_runs:
+        shape = " x ".join(str(c) for c in counts)
+        raise SweepError(
+            f"{where}: the sweep has {runs} runs ({shape}), more than max_runs = {max_runs}; use fewer values "
+            f'(grid num, random count), combine = "zip", or raise the cap with max_runs = {runs} at the top'
+        )
+
+
+def _short(v: Any) -> str:
+    text = repr(v)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _parameter(
+    where: str, i: int, entry: dict[str, Any], base: Scenario, seed: int | None, max_runs: int | None = None
+) -> Parameter:
     key = entry.get("key")
     at = f"{where}: parameter {i + 1}" + (f" ({key})" if isinstance(key, str) else "")
     for k in entry:
@@ -422,11 +479,12 @@ def _parameter(where: str, i: int, entry: dict[str, Any], base: Scenario, seed: 
     if source == "values":
         values = entry["values"]
         if not isinstance(values, list) or not values:
-            raise SweepError(f"{at}: key 'values' must be a non-empty list, got {values!r}")
+            raise SweepError(f"{at}: key 'values' must be a non-empty list, got {_short(values)}")
+        _check_count(at, "values", len(values), max_runs)
     elif source == "grid":
-        values = _linspace(at, "grid", entry["grid"])
+        values = _linspace(at, "grid", entry["grid"], max_runs)
     else:
-        values = _random(at, entry["random"], seed, i)
+        values = _random(at, entry["random"], seed, i, max_runs)
     broadcast = entry.get("broadcast", False)
     if not isinstance(broadcast, bool):
         raise SweepError(f"{at}: key 'broadcast' must be true or false, got {broadcast!r}")
@@ -457,7 +515,7 @@ def _parameter(where: str, i: int, entry: dict[str, Any], base: Scenario, seed: 
         try:
             base.with_overrides(_compose(base, [param], [v]))
         except ScenarioError as exc:
-            raise SweepError(f"{at}: the value {v!r} is invalid: {exc}") from None
+            raise SweepError(f"{at}: the value {_short(v)} is invalid: {exc}") from None
     return param
 
 
@@ -465,7 +523,7 @@ def _parameter(where: str, i: int, entry: dict[str, Any], base: Scenario, seed: 
 _GAINS = ("kp", "kd", "ki", "torque_limit")
 
 
-def _random(at: str, spec: Any, seed: int | None, index: int) -> list[float]:
+def _random(at: str, spec: Any, seed: int | None, index: int, max_runs: int | None = None) -> list[float]:
     """Seeded draws: the generator of parameter ``index`` is ``numpy.random.default_rng([seed, index])``,
     so adding a parameter does not change the draws of the others."""
     if not isinstance(spec, dict):
@@ -486,6 +544,7 @@ def _random(at: str, spec: Any, seed: int | None, index: int) -> list[float]:
     count = spec["count"]
     if not _is_int(count) or count < 1:
         raise SweepError(f"{at}: key 'random.count' must be an integer >= 1, got {count!r}")
+    _check_count(at, "random.count", count, max_runs)
     a, b = spec[needed[0]], spec[needed[1]]
     for k, v in ((needed[0], a), (needed[1], b)):
         if not (_is_number(v) and math.isfinite(v)):
@@ -541,8 +600,10 @@ def _record(where: str, record: Any, base: Scenario) -> tuple[tuple[str, ...], l
     if "t_eval" in record:
         spec = record["t_eval"]
         if isinstance(spec, list):
-            if not spec or not all(_is_number(x) for x in spec):
-                raise SweepError(f"{where}: key 'record.t_eval' must be a list of numbers or {{start, stop, num}}")
+            if not spec or not all(_is_number(x) and math.isfinite(x) for x in spec):
+                raise SweepError(
+                    f"{where}: key 'record.t_eval' must be a list of finite numbers or {{start, stop, num}}"
+                )
             t_eval = [float(x) for x in spec]
         else:
             t_eval = _linspace(where, "record.t_eval", spec)
@@ -633,7 +694,7 @@ def _write_atomic(table: Any, path: Path) -> None:
 def _run_chunk(job: _ChunkJob) -> int:
     """Run one chunk and write its files; returns the number of rows. Runs in a Dask worker or locally."""
     pa = _require_pyarrow()
-    res = simulate_batch(job.base, job.overrides, t_eval=job.t_eval, threads=job.threads)
+    res = simulate_batch(job.base, job.overrides, t_eval=job.t_eval, threads=job.threads or None)
     n = res.n
     start, stop = job.runs
     cols: dict[str, Any] = {"run": np.arange(start, stop, dtype=np.int64)}

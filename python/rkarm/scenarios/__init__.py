@@ -363,8 +363,8 @@ class _ScenarioFile:
             expected = "reduced-arm" if isinstance(self, ReducedArmScenario) else "chain"
             if self.data.get("kind", "chain") != expected:
                 raise ScenarioError(
-                    f"{type(self).__name__}(...): key 'kind' is {self.data.get('kind')!r}; use rkarm.load_scenario(data), "
-                    "which picks the class",
+                    f"{type(self).__name__}(...): key 'kind' is {self.data.get('kind')!r}; "
+                    "use rkarm.load_scenario(data), which picks the class",
                     "kind",
                 )
 
@@ -608,8 +608,7 @@ def load_scenario(path_or_name: str | Path | dict[str, Any]) -> Any:
         return _from_data(path_or_name, None, "<scenario dict>")
     if not isinstance(path_or_name, str | Path):
         raise ScenarioError(
-            f"load_scenario: expected a file path, a shipped scenario name or a dict, "
-            f"got {type(path_or_name).__name__}"
+            f"load_scenario: expected a file path, a shipped scenario name or a dict, got {type(path_or_name).__name__}"
         )
     p = _find(path_or_name)
     text = read_toml_text(p, ScenarioError, "scenario file")

@@ -22,6 +22,7 @@ from typing import Any, NoReturn
 
 from rich import box
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from . import __version__
@@ -355,7 +356,7 @@ def _report_run(report: Any, console: Console) -> None:
         console.print(f"{run.name}: {run.method}, max |e - closed form| = {abs(run.error).max():.3e} ({run.message})")
         console.print(f"wrote {len(report.files)} files to [bold]{report.out_dir}[/]:")
         for f in report.files:
-            console.print(f"  {f}")
+            console.print(f"  {f}", soft_wrap=True, highlight=False)
         return
     tr = report.trajectory
     _print_metrics(tr, console)
@@ -364,7 +365,7 @@ def _report_run(report: Any, console: Console) -> None:
     console.print(f"max |e| at t = {tr.t[-1]:g}: {abs(tr.error[-1]).max():.3e} rad")
     console.print(f"wrote {len(report.files)} files to [bold]{report.out_dir}[/]:")
     for f in report.files:
-        console.print(f"  {f}")
+        console.print(f"  {f}", soft_wrap=True, highlight=False)
 
 
 def _cmd_run(args: argparse.Namespace, console: Console) -> int:
@@ -382,6 +383,25 @@ def _cmd_run(args: argparse.Namespace, console: Console) -> int:
     return 130 if report.interrupted else (0 if ok else 1)
 
 
+def _print_summary(markdown: str, console: Console, path: Path) -> None:
+    """A sweep's summary (Markdown, as in summary.md) with its table fitted to the terminal: rank, run, the
+    parameters and the ranking metric always shown, the other metrics as the width allows."""
+    lines = markdown.splitlines()
+    rows = [[c.strip() for c in line.strip().strip("|").split("|")] for line in lines if line.startswith("|")]
+    for line in lines:
+        if not line.startswith("|") and line.strip():
+            console.print(line.lstrip("# "), markup=False, highlight=False)
+    if len(rows) < 2:
+        return
+    head, body = rows[0], rows[2:]
+    from .simulation import METRIC_NAMES
+
+    # rank, run, the parameters' columns (several for a list) and the ranking metric: always shown
+    fixed = next((i + 1 for i, h in enumerate(head) if h in METRIC_NAMES), len(head))
+    columns = [Column(h, keep=max(0, i - fixed + 1), justify="right") for i, h in enumerate(head)]
+    print_table(console, None, columns, body, f"all of them are in {path}")
+
+
 def _cmd_sweep(args: argparse.Namespace, console: Console) -> int:
     from .errors import Interrupted
     from .sweep import load_sweep, run_sweep
@@ -389,7 +409,8 @@ def _cmd_sweep(args: argparse.Namespace, console: Console) -> int:
     sw = load_sweep(args.file)
     out = _out_dir(args.out, Path("rkarm-out") / sw.name)
     where = args.scheduler or ("a local Dask cluster" if args.local_cluster else "the local cores")
-    console.print(f"[bold]{sw.name}[/]: {sw.n_runs} runs in {sw.n_chunks} chunks of {sw.chunk_size}, on {where}")
+    runs = f"{sw.n_runs} runs in {sw.n_chunks} chunks of {sw.chunk_size}"
+    console.print(f"[bold]{escape(sw.name)}[/]: {runs}, on {where}")
     try:
         res = run_sweep(sw, out, workers=args.workers, scheduler=args.scheduler, local_cluster=args.local_cluster,
                         resume=args.resume)  # fmt: skip
@@ -397,13 +418,13 @@ def _cmd_sweep(args: argparse.Namespace, console: Console) -> int:
         console.print(f"[yellow]{exc}[/]")
         return 130
     files = res.write_outputs(out)
-    console.print(res.summary(), markup=False, highlight=False, soft_wrap=True)
+    _print_summary(res.summary(), console, out / "summary.md")
     unfinished = int((res.table()["status"] != 0).sum())
     if unfinished:
         console.print(f"[yellow]{unfinished} of {sw.n_runs} runs stopped early (status != 0, see results.parquet)[/]")
     console.print(f"wrote the sweep to [bold]{out}[/]: sweep.json, chunks/ ({sw.n_chunks} chunk files) and")
     for f in files:
-        console.print(f"  {f}")
+        console.print(f"  {f}", soft_wrap=True, highlight=False)
     return 0
 
 
@@ -428,9 +449,9 @@ def _cmd_demo(args: argparse.Namespace, console: Console) -> int:
     from .runner import DEMO_SCENARIO, run_scenario
     from .scenarios import load_scenario
 
-    sc = load_scenario(DEMO_SCENARIO)
-    console.print(f"[bold]{sc.title}[/]: RK4, h = {sc.h}, t in {list(sc.t_span)}")
     out = _out_dir(args.out, Path("rkarm-out") / "demo")
+    sc = load_scenario(DEMO_SCENARIO)
+    console.print(f"[bold]{escape(sc.title)}[/]: RK4, h = {sc.h}, t in {list(sc.t_span)}")
     report = run_scenario(sc, out, animation=not args.no_animation, console=console)
     _report_run(report, console)
     console.print(

@@ -433,17 +433,18 @@ def _declared_count(entry: dict[str, Any]) -> int | None:
     source = entry.get("values", entry.get("grid", entry.get("random")))
     if isinstance(source, list):
         return len(source)
-    count = source.get("num", source.get("count")) if isinstance(source, dict) else None
-    return count if _is_int(count) and count >= 1 else None
+    count: Any = source.get("num", source.get("count")) if isinstance(source, dict) else None
+    return int(count) if _is_int(count) and count >= 1 else None
 
 
 def _check_declared_runs(where: str, entries: list[dict[str, Any]], combine: str, max_runs: int) -> None:
     """The number of runs from the declared counts, before any value is made or checked (a sweep of
     10^12 runs is refused at once, not after a million values have been validated)."""
-    counts = [_declared_count(e) for e in entries]
-    if any(c is None for c in counts):
+    declared = [_declared_count(e) for e in entries]
+    counts = [c for c in declared if c is not None]
+    if len(counts) < len(declared):
         return
-    runs = max(counts) if combine == "zip" else math.prod(counts)  # type: ignore[type-var,arg-type]
+    runs = max(counts) if combine == "zip" else math.prod(counts)
     if runs > max_runs:
         shape = " x ".join(str(c) for c in counts)
         raise SweepError(

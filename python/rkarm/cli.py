@@ -147,7 +147,7 @@ def _out_dir(given: str | None, default: Path) -> Path:
 def _load(name: str) -> Method:
     """A built-in method by name, or a method file (loaded leniently, so that
     misprinted methods can be analysed)."""
-    if name.endswith(".toml"):
+    if name.endswith(".toml") or "/" in name or Path(name).exists():
         return Method.from_toml(name, strict=False)
     return method(name)
 

@@ -26,6 +26,10 @@ trajectory says which was used (``Trajectory.sampling``).
 
 from __future__ import annotations
 
+import contextlib
+import math
+from collections.abc import Iterator
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -65,19 +69,49 @@ def _gains(name: str, value: ArrayLike | None, n: int) -> NDArray[np.float64]:
     return a
 
 
+#: True while rkarm builds a controller from a scenario it has validated (the same rules, checked at load):
+#: a batch builds thousands of them and need not check each twice.
+_VALIDATED: ContextVar[bool] = ContextVar("rkarm_controller_validated", default=False)
+
+
+@contextlib.contextmanager
+def _from_validated_scenario() -> Iterator[None]:
+    token = _VALIDATED.set(True)
+    try:
+        yield
+    finally:
+        _VALIDATED.reset(token)
+
+
 def _check_gain(owner: str, name: str, value: object, n: int | None, positive: bool = False) -> None:
     """At construction: ``value`` is a number or a flat sequence of numbers (``n`` of them when the
     target gives n), finite (a torque limit: > 0, inf for none). Strings, nested lists and booleans
     are refused with what to give instead."""
-    a = _numbers(owner, name, value)
-    if a.ndim == 1 and n is not None and a.size != n:
+    entries = _plain_numbers(value)
+    if entries is None:  # numpy arrays and other sequences: the general, slower check
+        a = _numbers(owner, name, value)
+        entries = a.tolist() if a.ndim == 1 else [float(a)]
+        size = a.size if a.ndim == 1 else None
+    else:
+        size = None if isinstance(value, int | float) else len(entries)
+    if size is not None and n is not None and size != n:
         raise ShapeError(
-            f"{owner}: {name}: expected {n} entries (one per joint, as in the target) or one number, got {a.size}"
+            f"{owner}: {name}: expected {n} entries (one per joint, as in the target) or one number, got {size}"
         )
-    bad = ~(a > 0) if positive else ~np.isfinite(a)
-    if bad.any():
+    bad = [x for x in entries if not (x > 0 if positive else math.isfinite(x))]
+    if bad:
         what = "> 0 (inf for no limit)" if positive else "finite"
-        raise InvalidArgumentError(f"{owner}: {name} must be {what}, got {a.tolist()}")
+        raise InvalidArgumentError(f"{owner}: {name} must be {what}, got {entries}")
+
+
+def _plain_numbers(value: object) -> list[float] | None:
+    """A number or a non-empty tuple/list of numbers (what scenarios build) as a list, cheaply; None otherwise."""
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return [value]
+    if isinstance(value, tuple | list) and value:
+        if all(isinstance(x, int | float) and not isinstance(x, bool) for x in value):
+            return list(value)
+    return None
 
 
 def _numbers(owner: str, name: str, value: object) -> NDArray[np.float64]:
@@ -136,9 +170,16 @@ class Controller:
     law: LawName = field(default="pid", init=False)
 
     def __post_init__(self) -> None:
+        if _VALIDATED.get():
+            return
         owner = type(self).__name__
-        target = _numbers(owner, "target", self.target)
-        n = target.size if target.ndim == 1 else None
+        plain = _plain_numbers(self.target)
+        n: int | None
+        if plain is not None:
+            n = None if isinstance(self.target, int | float) else len(plain)
+        else:
+            target = _numbers(owner, "target", self.target)
+            n = target.size if target.ndim == 1 else None
         _check_gain(owner, "target", self.target, n)
         for name, value in self._gain_fields():
             _check_gain(owner, name, value, n)
@@ -274,6 +315,8 @@ class SlidingMode(Controller):
         if self.ki is not None or not _is_zero(self.kp) or not _is_zero(self.kd):
             raise InvalidArgumentError("SlidingMode takes lam, k and phi, not kp, kd, ki")
         super().__post_init__()
+        if _VALIDATED.get():
+            return
         phi = _numbers("SlidingMode", "phi", self.phi)
         if (phi < 0).any():
             raise InvalidArgumentError(f"SlidingMode: phi must be >= 0 (0 is the sign function), got {phi.tolist()}")

@@ -27,7 +27,7 @@ from typing import Any, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
-from ..control import LAWS, Controller, Quintic
+from ..control import LAWS, Controller, Quintic, _from_validated_scenario
 from ..errors import InvalidArgumentError, RkarmError, UnknownMethodError
 from ..methods import method
 from ..models import PlanarChain
@@ -508,7 +508,8 @@ class Scenario(_ScenarioFile):
             kwargs.update(kp=vec(c["kp"]), kd=vec(c["kd"]))
         if c["law"] not in ("pd-gravity", "sliding-mode"):
             kwargs["ki"] = vec(c.get("ki"))
-        return cls(**kwargs)
+        with _from_validated_scenario():  # checked at load, by the same rules
+            return cls(**kwargs)
 
     @property
     def initial_state(self) -> NDArray[np.float64]:

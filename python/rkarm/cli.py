@@ -70,7 +70,11 @@ def _widths(columns: Sequence[Column], rows: Sequence[Sequence[str]], shown: lis
 
 
 def _build(title: str | None, columns: Sequence[Column], rows: Sequence[Sequence[str]], shown: list[int]) -> Table:
-    table = Table(title=title, box=box.SIMPLE_HEAD, show_edge=False, pad_edge=False, title_justify="left")
+    # rows of several lines are set apart by a blank line, so that each reads as one
+    tall = any("\n" in r[i] or (columns[i].wrap and len(r[i]) > columns[i].min_width) for r in rows for i in shown)
+    table = Table(
+        title=title, box=box.SIMPLE_HEAD, show_edge=False, pad_edge=False, title_justify="left", show_lines=tall
+    )
     for i, width in zip(shown, _widths(columns, rows, shown), strict=True):
         c = columns[i]
         justify: Any = c.justify

@@ -73,6 +73,7 @@ def _line(text: str, needle: str) -> int:
         ("h = 0.001", "h = 0.001\nhh = 2", "simulation.hh", "the keys of this table are: atol, h, method"),
         ("kd = [20.0, 20.0]", "kd = [20.0, 20.0]\ntorque_limit = 0.0", "controller.torque_limit", "> 0"),
         ("kd = [20.0, 20.0]", "kd = [20.0, 20.0]\nperiod = nan", "controller.period", "> 0"),
+        ("h = 0.001", "output_step = 1e-300", "simulation.output_step", "give a larger output step"),
     ],
 )
 def test_a_bad_scenario_is_refused_at_load_with_file_key_and_line(tmp_path, old, new, key, says) -> None:
@@ -144,6 +145,13 @@ def test_overrides_are_checked_like_files() -> None:
         sc.with_overrides({"controller..kp": 1.0})
     with pytest.raises(ScenarioError, match="expected a dict"):
         sc.with_overrides([("controller.kp", 1.0)])  # type: ignore[arg-type]
+
+
+def test_run_scenario_takes_only_scenarios(tmp_path) -> None:
+    from rkarm.runner import run_scenario
+
+    with pytest.raises(InvalidArgumentError, match="expected a scenario"):
+        run_scenario(GOOD, tmp_path)  # type: ignore[arg-type]
 
 
 def test_a_scenario_that_loads_builds_its_arm_and_controller() -> None:

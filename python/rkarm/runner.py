@@ -17,7 +17,7 @@ from typing import Any
 
 from rich.console import Console
 
-from .errors import Interrupted
+from .errors import Interrupted, InvalidArgumentError
 from .scenarios import ReducedArmRun, ReducedArmScenario, Scenario
 from .simulation import METRIC_NAMES, Trajectory, simulate
 
@@ -97,6 +97,10 @@ def run_scenario(
     console: Console | None = None,
 ) -> RunReport:
     """Simulate ``sc`` and write everything into ``out_dir`` (created if needed)."""
+    if not isinstance(sc, Scenario | ReducedArmScenario):
+        raise InvalidArgumentError(
+            f"run_scenario: expected a scenario from rkarm.load_scenario(...), got {type(sc).__name__}"
+        )
     console = console or Console()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -38,6 +38,9 @@ HERE = Path(__file__).resolve().parent
 
 _S = TypeVar("_S", bound="_ScenarioFile")
 
+#: The most records ``simulation.output_step`` may ask for (the list of times is made in Python).
+MAX_RECORDS = 10_000_000
+
 
 class ScenarioError(InvalidArgumentError):
     """A scenario file is malformed: the message names the file, the key and the expected form.
@@ -247,6 +250,14 @@ def _validate_simulation(where: str, sim: dict[str, Any]) -> None:
     for key in ("h", "rtol", "atol", "output_step"):
         if key in sim and not _positive(sim[key]):
             raise _fail(where, f"simulation.{key}", f"must be a finite number > 0, got {sim[key]!r}")
+    if "output_step" in sim and (span[1] - span[0]) / sim["output_step"] > MAX_RECORDS:
+        count = (span[1] - span[0]) / sim["output_step"]
+        raise _fail(
+            where,
+            "simulation.output_step",
+            f"is {sim['output_step']!r}: {count:.3g} records over the time span {_show(span)}, more than "
+            f"{MAX_RECORDS}; give a larger output step (or none: a record per step)",
+        )
     if "method" in sim:
         try:
             method(sim["method"])

@@ -86,6 +86,11 @@ pub struct AdaptiveOptions {
     pub dense_output: bool,
     /// How limiting formulas obtain y'' (ignored by other methods).
     pub second_derivative: SecondDerivative,
+    /// The largest output (recorded times and states, dense output, events;
+    /// 8 bytes a value) a run may make. A run that needs more is refused up
+    /// front when that is known (t_eval, max_step); otherwise it stops with
+    /// status -1 when it reaches the limit, keeping what it recorded.
+    pub max_output_bytes: u64,
 }
 
 impl Default for AdaptiveOptions {
@@ -102,6 +107,7 @@ impl Default for AdaptiveOptions {
             t_eval: None,
             dense_output: false,
             second_derivative: SecondDerivative::Exact,
+            max_output_bytes: crate::driver::DEFAULT_MAX_OUTPUT_BYTES,
         }
     }
 }
@@ -292,11 +298,9 @@ fn validate(n: usize, t0: f64, t1: f64, y0: &[f64], o: &AdaptiveOptions) -> Resu
         return Err(CoreError::invalid("max_step", format!("must be positive, got {}", o.max_step)));
     }
     if let Some(h) = o.first_step {
+        // one longer than the span is shortened to the span, as every step is
         if !(h.is_finite() && h > 0.0) {
             return Err(CoreError::invalid("first_step", format!("must be positive and finite, got {h}")));
-        }
-        if h > (t1 - t0).abs() {
-            return Err(CoreError::invalid("first_step", format!("{h} exceeds the length of t_span")));
         }
     }
     if !(o.min_step >= 0.0 && o.min_step.is_finite()) {
@@ -308,6 +312,28 @@ fn validate(n: usize, t0: f64, t1: f64, y0: &[f64], o: &AdaptiveOptions) -> Resu
     o.controller.validate()?;
     if let Some(ts) = &o.t_eval {
         crate::driver::validate_t_eval(ts, (t0, t1), 1e-12)?;
+    }
+    check_known_output(n, t0, t1, o)
+}
+
+/// The ways to record less in an adaptive run.
+const ADAPTIVE_REMEDIES: &str =
+    "record fewer points with t_eval (only the end: t_eval=[t1]), leave out dense_output, or loosen max_step";
+
+/// Refuse up front a run whose output is known to exceed the limit: the
+/// t_eval records, or with every step recorded at least |t1 - t0| / max_step
+/// steps.
+fn check_known_output(n: usize, t0: f64, t1: f64, o: &AdaptiveOptions) -> Result<()> {
+    let min_steps = ((t1 - t0).abs() / o.max_step).ceil().max(1.0);
+    let points = o.t_eval.as_ref().map_or(min_steps + 1.0, |ts| ts.len() as f64);
+    let mut bytes = points * (n as f64 + 1.0) * 8.0;
+    if o.dense_output {
+        // a segment holds its start, step, state and at least 3 coefficient vectors
+        bytes += min_steps * (4.0 * n as f64 + 2.0) * 8.0;
+    }
+    if bytes > o.max_output_bytes as f64 {
+        let what = format!("at least {points:.4e} recorded points of {} values (t and the state)", n + 1);
+        return Err(crate::driver::output_too_large(bytes, o.max_output_bytes, &what, ADAPTIVE_REMEDIES));
     }
     Ok(())
 }
@@ -458,6 +484,14 @@ impl<'a> Loop<'a> {
 
     fn needs_segment(&self, n_events: usize) -> bool {
         self.opts.dense_output || self.opts.t_eval.is_some() || n_events > 0
+    }
+
+    /// The bytes of output recorded so far (times, states, dense output, events).
+    fn output_bytes(&self) -> u64 {
+        let sol = &self.out.sol;
+        let dense = self.out.dense.as_ref().map_or(0, |d| d.t0.len() + d.h.len() + d.y0.len() + d.q.len());
+        let events: usize = self.out.t_events.iter().chain(&self.out.y_events).map(Vec::len).sum();
+        8 * (sol.t.len() + sol.y.len() + dense + events) as u64
     }
 
     fn fail(&mut self, t: f64, message: String) {
@@ -640,6 +674,17 @@ impl<'a> Loop<'a> {
                 std::mem::swap(&mut f0, &mut f_new);
                 main.set_first_stage(f0);
                 t = t_new;
+                if stop_at.is_none() && !last && self.output_bytes() > opts.max_output_bytes {
+                    let bytes = self.output_bytes() as f64;
+                    let e = crate::driver::output_too_large(
+                        bytes,
+                        opts.max_output_bytes,
+                        &format!("the {} points recorded up to t = {t}", self.out.sol.t.len()),
+                        ADAPTIVE_REMEDIES,
+                    );
+                    self.fail(t, format!("the run stopped at the output limit: {e}; the records so far are kept"));
+                    break;
+                }
                 if let Some(te) = stop_at {
                     self.out.sol.status = Status::Event;
                     self.out.sol.message = "A termination event occurred.".to_string();

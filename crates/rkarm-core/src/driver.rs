@@ -80,13 +80,54 @@ pub struct FixedOptions {
     pub output: Output,
     /// How limiting formulas obtain y'' (ignored by other methods).
     pub second_derivative: SecondDerivative,
+    /// The largest output (recorded times and states, 8 bytes a value) a run
+    /// may make; a run that would record more is refused before its first step.
+    pub max_output_bytes: u64,
 }
 
 impl FixedOptions {
     pub fn new(h: f64, output: Output) -> Self {
-        FixedOptions { h, output, second_derivative: SecondDerivative::Exact }
+        FixedOptions {
+            h,
+            output,
+            second_derivative: SecondDerivative::Exact,
+            max_output_bytes: DEFAULT_MAX_OUTPUT_BYTES,
+        }
     }
 }
+
+/// The default output limit of both drivers and of closed-loop runs: 4 GiB,
+/// so that a mistaken step size is refused with a message instead of
+/// exhausting the memory (an allocation failure aborts the process).
+pub const DEFAULT_MAX_OUTPUT_BYTES: u64 = 4 << 30;
+
+/// A size in bytes for a message (GiB, MiB or KiB with 3 digits).
+pub fn format_bytes(bytes: f64) -> String {
+    const UNITS: [(&str, f64); 4] = [("GiB", 1073741824.0), ("MiB", 1048576.0), ("KiB", 1024.0), ("bytes", 1.0)];
+    let (unit, size) = UNITS.iter().find(|(_, s)| bytes >= *s).copied().unwrap_or(("bytes", 1.0));
+    if unit == "bytes" {
+        format!("{bytes} bytes")
+    } else {
+        format!("{:.3} {unit}", bytes / size)
+    }
+}
+
+/// The refusal of a run whose output would exceed the limit: the size, and
+/// the ways to make it smaller (`what` says how many values are recorded).
+pub fn output_too_large(bytes: f64, limit: u64, what: &str, remedies: &str) -> CoreError {
+    CoreError::invalid(
+        "output",
+        format!(
+            "{what} need {} of memory, above the limit of {} (max_output_bytes, or the environment variable \
+             RKARM_MAX_OUTPUT_BYTES); {remedies}, or raise the limit",
+            format_bytes(bytes),
+            format_bytes(limit as f64)
+        ),
+    )
+}
+
+/// The ways to record less in a fixed-step run.
+const FIXED_REMEDIES: &str = "record fewer points with t_eval (only the end: t_eval=[t1]), or take a larger step h";
 
 /// Relative tolerance (in units of h) below which two times are the same point.
 pub(crate) const SAME_POINT: f64 = 1e-9;
@@ -131,6 +172,9 @@ impl FixedGrid {
         } else {
             ratio.ceil() as u64
         };
+        // a step longer than the span is one step, shortened to land on t1
+        // (rounding the ratio would otherwise make it none)
+        let steps = steps.max(1);
         FixedGrid { t0, t1, hs: h * (t1 - t0).signum(), steps }
     }
 
@@ -162,6 +206,21 @@ pub(crate) fn validate(t0: f64, t1: f64, h: f64, y0: &[f64], output: &Output) ->
         ));
     }
     Ok(dir)
+}
+
+/// Refuse a run whose records (t and the state at each output point) would
+/// need more than `max_output_bytes`, before its first step.
+fn check_output_size(t0: f64, t1: f64, h: f64, n: usize, output: &Output, max_output_bytes: u64) -> Result<()> {
+    let points = match output {
+        Output::EveryStep => FixedGrid::new(t0, t1, h).steps as f64 + 1.0,
+        Output::At(ts) => ts.len() as f64,
+    };
+    let bytes = points * (n as f64 + 1.0) * 8.0;
+    if bytes > max_output_bytes as f64 {
+        let what = format!("{points:.4e} recorded points of {} values (t and the state)", n + 1);
+        return Err(output_too_large(bytes, max_output_bytes, &what, FIXED_REMEDIES));
+    }
+    Ok(())
 }
 
 /// Requested output times must lie in the span (to `slack` of its length) and
@@ -203,7 +262,13 @@ pub fn integrate_fixed<S: OdeSystem + ?Sized>(
         return Err(CoreError::invalid("y0", format!("has {} components but the system has dimension {n}", y0.len())));
     }
     let dir = validate(t0, t1, h, y0, output)?;
+    check_output_size(t0, t1, h, n, output, opts.max_output_bytes)?;
     let fixed_grid = FixedGrid::new(t0, t1, h);
+    // two times closer than this are the same point; relative to the span
+    // as well as to h, so that a step longer than the span does not merge
+    // the output times inside it with t0 (on valid steps, h <= span, it is
+    // SAME_POINT * h as ever)
+    let same = SAME_POINT * h.min((t1 - t0).abs());
     let (n_grid, grid) = (fixed_grid.steps, |k: u64| fixed_grid.at(k));
 
     let (every, targets) = match output {
@@ -217,7 +282,7 @@ pub fn integrate_fixed<S: OdeSystem + ?Sized>(
         sol.y.extend_from_slice(y);
     };
     // outputs requested at t0
-    while next_target < targets.len() && (targets[next_target] - t0).abs() <= SAME_POINT * h {
+    while next_target < targets.len() && (targets[next_target] - t0).abs() <= same {
         record(&mut sol, targets[next_target], y0);
         next_target += 1;
     }
@@ -234,8 +299,8 @@ pub fn integrate_fixed<S: OdeSystem + ?Sized>(
         let t_grid = grid(k + 1);
         // a requested time strictly inside (t, t_grid) becomes the step's end
         let (t_end, is_grid, target_here) = match targets.get(next_target) {
-            Some(&te) if (t_grid - te) * dir > SAME_POINT * h => (te, false, true),
-            Some(&te) if (te - t_grid).abs() <= SAME_POINT * h => (t_grid, true, true),
+            Some(&te) if (t_grid - te) * dir > same => (te, false, true),
+            Some(&te) if (te - t_grid).abs() <= same => (t_grid, true, true),
             _ => (t_grid, true, false),
         };
         if let Err(e) = stepper.step(sys, t, t_end - t, &y, &mut y_new) {
@@ -267,7 +332,7 @@ pub fn integrate_fixed<S: OdeSystem + ?Sized>(
         if target_here {
             record(&mut sol, targets[next_target], &y);
             next_target += 1;
-            while next_target < targets.len() && (targets[next_target] - t).abs() <= SAME_POINT * h {
+            while next_target < targets.len() && (targets[next_target] - t).abs() <= same {
                 record(&mut sol, targets[next_target], &y);
                 next_target += 1;
             }
@@ -406,6 +471,47 @@ mod tests {
             )
             .is_err());
         }
+    }
+
+    #[test]
+    fn a_step_longer_than_the_span_is_one_step_landing_on_t1() {
+        let tab = scheme("RK4");
+        for (span, h) in [((0.0, 1.0), 1e9), ((1.0, 0.0), 1e9), ((0.0, 1.0), 1.0), ((0.0, 1e-12), 1.0)] {
+            let sol = integrate_fixed(
+                &tab,
+                &mut decay(),
+                span,
+                &[1.0],
+                &FixedOptions::new(h, Output::EveryStep),
+                &mut || true,
+            )
+            .unwrap();
+            assert_eq!(sol.nsteps, 1);
+            assert_eq!(sol.t, vec![span.0, span.1]);
+            assert!(sol.y[1] != 1.0);
+        }
+        let at = integrate_fixed(
+            &tab,
+            &mut decay(),
+            (0.0, 1.0),
+            &[1.0],
+            &FixedOptions::new(1e9, Output::At(vec![0.5, 1.0])),
+            &mut || true,
+        )
+        .unwrap();
+        assert_eq!(at.nsteps, 2);
+        assert!((at.y[0] - (-0.5f64).exp()).abs() < 1e-2 && (at.y[1] - (-1.0f64).exp()).abs() < 1e-2);
+    }
+
+    #[test]
+    fn an_output_above_the_limit_is_refused_before_the_first_step() {
+        let tab = scheme("RK4");
+        let mut opts = FixedOptions::new(1e-3, Output::EveryStep);
+        opts.max_output_bytes = 1000;
+        let e = integrate_fixed(&tab, &mut decay(), (0.0, 1.0), &[1.0], &opts, &mut || true).unwrap_err();
+        assert!(e.to_string().starts_with("output: ") && e.to_string().contains("t_eval"), "{e}");
+        opts.output = Output::At(vec![1.0]);
+        assert!(integrate_fixed(&tab, &mut decay(), (0.0, 1.0), &[1.0], &opts, &mut || true).is_ok());
     }
 
     #[test]

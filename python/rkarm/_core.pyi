@@ -112,6 +112,7 @@ def solve_fixed(
     jac: Any = None,
     jvp: Any = None,
     dfdt: Any = None,
+    max_output_bytes: int = ...,
 ) -> dict[str, Any]: ...
 def solve_adaptive(
     method: CoreMethod,
@@ -138,6 +139,7 @@ def solve_adaptive(
     jac: Any = None,
     jvp: Any = None,
     dfdt: Any = None,
+    max_output_bytes: int = ...,
 ) -> dict[str, Any]: ...
 def rooted_trees(max_order: int) -> list[tuple[int, list[int], int, int, str]]: ...
 def exact_residuals(a: list[list[str]], b: list[str], max_order: int) -> list[str]: ...
@@ -208,6 +210,7 @@ class CoreClosedLoop:
         h: float | None = None,
         adaptive: tuple[Any, ...] | None = None,
         t_eval: NDArray[np.float64] | None = None,
+        max_output_bytes: int = ...,
     ) -> dict[str, Any]: ...
 
 def control_metrics(

@@ -5,7 +5,7 @@
 use crate::errors::{guarded, interrupted_error, rkarm_error, to_py};
 use crate::methods::CoreMethod;
 use crate::models::CorePlanarChain;
-use crate::solve::{controller_from, poll_signals, states};
+use crate::solve::{controller_from, late_signal, poll_signals, states};
 use crate::systems::{Builtin, CoreSystem};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
@@ -13,7 +13,7 @@ use pyo3::types::{PyDict, PyList};
 use rkarm_core::adaptive::AdaptiveOptions;
 use rkarm_core::control::metrics::joint_metrics;
 use rkarm_core::control::{
-    simulate, BatchOptions, BatchRun, ClosedLoop, Controller, Law, Reference, Stepping, Trajectory,
+    simulate_limited, BatchOptions, BatchRun, ClosedLoop, Controller, Law, Reference, Stepping, Trajectory,
 };
 use rkarm_core::driver::Status;
 use std::collections::HashMap;
@@ -146,7 +146,8 @@ impl CoreClosedLoop {
     /// A whole run: fixed steps `h`, or `adaptive`. Returns a dict of arrays
     /// (u: 3n x m; tau, tau_hat, ddtheta: n x m) and the counts; raises
     /// `rkarm.errors.Interrupted` with the partial dict on Ctrl-C.
-    #[pyo3(signature = (method, t0, t1, u0, h = None, adaptive = None, t_eval = None))]
+    #[pyo3(signature = (method, t0, t1, u0, h = None, adaptive = None, t_eval = None,
+                        max_output_bytes = rkarm_core::driver::DEFAULT_MAX_OUTPUT_BYTES))]
     #[allow(clippy::too_many_arguments)]
     fn simulate<'py>(
         &self,
@@ -158,6 +159,7 @@ impl CoreClosedLoop {
         h: Option<f64>,
         adaptive: Option<AdaptiveSpec>,
         t_eval: Option<PyReadonlyArray1<'py, f64>>,
+        max_output_bytes: u64,
     ) -> PyResult<Bound<'py, PyDict>> {
         guarded(py, || {
             let stepping = stepping_from(py, h, adaptive)?;
@@ -168,11 +170,13 @@ impl CoreClosedLoop {
             let mut interrupt: Option<PyErr> = None;
             let traj = py
                 .detach(|| {
-                    simulate(&scheme, &mut sys, (t0, t1), &u0, &stepping, t_eval.as_deref(), &mut || {
+                    let t_eval = t_eval.as_deref();
+                    simulate_limited(&scheme, &mut sys, (t0, t1), &u0, &stepping, t_eval, max_output_bytes, &mut || {
                         poll_signals(&mut interrupt)
                     })
                 })
                 .map_err(|e| to_py(py, e))?;
+            let interrupt = interrupt.or_else(|| late_signal(py));
             let d = trajectory_dict(py, &traj)?;
             if traj.status == Some(Status::Interrupted) || interrupt.is_some() {
                 let message =

@@ -14,7 +14,7 @@ use rkarm_core::adaptive::{
     integrate_adaptive, AdaptiveOptions, AdaptiveSolution, Controller, Estimator, Events, LinearEvent, LinearEvents,
 };
 use rkarm_core::dense::DenseSegments;
-use rkarm_core::driver::{integrate_fixed, FixedOptions, Output, Solution, Status, FINISHED};
+use rkarm_core::driver::{integrate_fixed, FixedOptions, Output, Solution, Status, DEFAULT_MAX_OUTPUT_BYTES, FINISHED};
 use rkarm_core::special::limiting::SecondDerivative;
 use rkarm_core::system::OdeSystem;
 use rkarm_core::CoreError;
@@ -158,11 +158,19 @@ pub(crate) fn poll_signals(slot: &mut Option<PyErr>) -> bool {
     }
 }
 
+/// A signal (Ctrl-C) that arrived after the run's last poll: the run is
+/// complete, but the user asked to stop, so it is reported as an interrupt
+/// with the whole result (rather than a bare KeyboardInterrupt at the next
+/// Python instruction, which would lose it).
+pub(crate) fn late_signal(py: Python<'_>) -> Option<PyErr> {
+    py.check_signals().err()
+}
+
 /// Integrate with fixed step h. Returns a dict with t, y (n x m), nfev,
 /// nsteps, status, message. `fun` is a `CoreSystem` or a Python callable.
 #[pyfunction]
 #[pyo3(signature = (method, fun, t0, t1, y0, h, t_eval = None, args = None, second_derivative = "exact",
-                    jac = None, jvp = None, dfdt = None))]
+                    jac = None, jvp = None, dfdt = None, max_output_bytes = DEFAULT_MAX_OUTPUT_BYTES))]
 #[allow(clippy::too_many_arguments)]
 pub fn solve_fixed<'py>(
     py: Python<'py>,
@@ -178,6 +186,7 @@ pub fn solve_fixed<'py>(
     jac: Option<Bound<'py, PyAny>>,
     jvp: Option<Bound<'py, PyAny>>,
     dfdt: Option<Bound<'py, PyAny>>,
+    max_output_bytes: u64,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(py, || {
         let y0 = state_copy(y0);
@@ -186,7 +195,8 @@ pub fn solve_fixed<'py>(
             None => Output::EveryStep,
         };
         let tab = method.scheme.clone();
-        let opts = FixedOptions { h, output, second_derivative: parse_second(py, second_derivative)? };
+        let opts =
+            FixedOptions { h, output, second_derivative: parse_second(py, second_derivative)?, max_output_bytes };
         if let Ok(builtin) = fun.cast::<CoreSystem>() {
             let mut sys = builtin.get().inner.clone();
             check_dim(py, &sys, y0.len())?;
@@ -199,13 +209,14 @@ pub fn solve_fixed<'py>(
                 })
                 .map_err(|e| to_py(py, e))?;
             // fixed steps: every step is accepted
+            let interrupt = interrupt.or_else(|| late_signal(py));
             return finish(py, sol.status, result_dict(py, &sol, sol.nsteps, false)?, interrupt, &sol);
         }
         let mut sys = PyCallable::new(py, fun, args, y0.len());
         sys.derivatives = Derivatives { jac, jvp, dfdt };
         let mut keep_going = || py.check_signals().is_ok();
         let sol = integrate_fixed(&tab, &mut sys, (t0, t1), &y0, &opts, &mut keep_going).map_err(|e| to_py(py, e))?;
-        let pending = pending_error(py, &sol, sys.error.take());
+        let pending = pending_error(py, &sol, sys.error.take()).or_else(|| late_signal(py));
         finish(py, sol.status, result_dict(py, &sol, sol.nsteps, false)?, pending, &sol)
     })
 }
@@ -417,7 +428,8 @@ type LinearEventSpec = (Vec<f64>, f64, u64, f64);
 #[pyo3(signature = (method, fun, t0, t1, y0, rtol, atol, controller, estimator = "auto", first_step = None,
                     max_step = f64::INFINITY, min_step = 0.0, max_steps = 1_000_000, t_eval = None,
                     dense_output = false, events = None, terminal = None, direction = None, args = None,
-                    linear_events = None, second_derivative = "exact", jac = None, jvp = None, dfdt = None))]
+                    linear_events = None, second_derivative = "exact", jac = None, jvp = None, dfdt = None,
+                    max_output_bytes = DEFAULT_MAX_OUTPUT_BYTES))]
 #[allow(clippy::too_many_arguments)]
 pub fn solve_adaptive<'py>(
     py: Python<'py>,
@@ -445,6 +457,7 @@ pub fn solve_adaptive<'py>(
     jac: Option<Bound<'py, PyAny>>,
     jvp: Option<Bound<'py, PyAny>>,
     dfdt: Option<Bound<'py, PyAny>>,
+    max_output_bytes: u64,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(py, || {
         let y0 = state_copy(y0);
@@ -483,6 +496,7 @@ pub fn solve_adaptive<'py>(
             t_eval: t_eval.as_ref().map(|t| t.as_array().to_vec()),
             dense_output,
             second_derivative: parse_second(py, second_derivative)?,
+            max_output_bytes,
         };
         let funcs: Vec<Bound<'py, PyAny>> = events.map(|l| l.iter().collect()).unwrap_or_default();
         let k = funcs.len();
@@ -511,7 +525,7 @@ pub fn solve_adaptive<'py>(
                         poll_signals(&mut interrupt)
                     }))
                 });
-                (r, interrupt)
+                (r, interrupt.or_else(|| late_signal(py)))
             }
             Some(mut sys) => {
                 let mut keep_going = || py.check_signals().is_ok();
@@ -535,7 +549,7 @@ pub fn solve_adaptive<'py>(
             Err(e) => return Err(fun_error.unwrap_or_else(|| to_py(py, e))),
         };
         let d = adaptive_dict(py, &out, t0, has_events)?;
-        let pending = pending_error(py, &out.sol, fun_error);
+        let pending = pending_error(py, &out.sol, fun_error).or_else(|| late_signal(py));
         finish(py, out.sol.status, d, pending, &out.sol)
     })
 }

@@ -222,6 +222,50 @@ impl<'py> PyCallable<'py> {
         )
     }
 
+    /// What fun returned as a float64 array: numbers (real: bool, int or
+    /// float), refused with a message otherwise. numpy would drop the
+    /// imaginary part of a complex value with only a warning, and fail on a
+    /// string with an error that names neither fun nor the value.
+    fn real_array(&self, out: Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let asarray = match &self.asarray {
+            Some(a) => a.clone(),
+            None => self.py.import("numpy")?.getattr("asarray")?,
+        };
+        let what = |e: &PyErr| -> String {
+            let repr = out.repr().map(|r| r.to_string()).unwrap_or_else(|_| "?".to_string());
+            let repr: String =
+                if repr.chars().count() > 80 { repr.chars().take(77).chain("...".chars()).collect() } else { repr };
+            format!("fun(t, y) returned {repr}, which is not an array of numbers ({e}); it must return an array of shape ({},) of real numbers, one derivative per component of y0", self.n)
+        };
+        if out.is_none() {
+            return Err(rkarm_error(
+                self.py,
+                "InvalidArgumentError",
+                format!(
+                    "fun(t, y) returned None; it must return an array of shape ({},) (is a `return` missing?)",
+                    self.n
+                ),
+            ));
+        }
+        let invalid = |e: &PyErr| rkarm_error(self.py, "InvalidArgumentError", what(e));
+        let raw = asarray.call1((&out,)).map_err(|e| invalid(&e))?;
+        if raw.cast::<numpy::PyArrayDyn<f64>>().is_ok() {
+            return Ok(raw); // a list of floats: already float64
+        }
+        let kind: String = raw.getattr("dtype")?.getattr("kind")?.extract()?;
+        match kind.as_str() {
+            "b" | "i" | "u" | "f" | "O" => raw.call_method1("astype", ("float64",)).map_err(|e| invalid(&e)),
+            "c" => Err(rkarm_error(
+                self.py,
+                "InvalidArgumentError",
+                "fun(t, y) returned complex values; rkarm integrates real systems: split the state into real and \
+                 imaginary parts (y = [Re z, Im z], with z' = f(z) as [Re f, Im f]) and give a real y0"
+                    .to_string(),
+            )),
+            _ => Err(invalid(&pyo3::exceptions::PyTypeError::new_err(format!("numpy dtype kind '{kind}'")))),
+        }
+    }
+
     /// Copy the returned value into dydt: a float64 vector directly, anything
     /// else through numpy.asarray.
     fn read_result(&mut self, out: Bound<'py, PyAny>, dydt: &mut [f64]) -> PyResult<()> {
@@ -242,7 +286,7 @@ impl<'py> PyCallable<'py> {
         if self.asarray.is_none() {
             self.asarray = Some(self.py.import("numpy")?.getattr("asarray")?);
         }
-        let arr = self.asarray.as_ref().unwrap().call1((out, "float64"))?;
+        let arr = self.real_array(out)?;
         let arr = arr.cast_into::<numpy::PyArrayDyn<f64>>().map_err(PyErr::from)?;
         let shape = arr.shape().to_vec();
         if shape != [self.n] {

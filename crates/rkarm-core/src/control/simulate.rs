@@ -5,7 +5,10 @@
 
 use super::closed_loop::{ClosedLoop, StepOutputs};
 use crate::adaptive::{integrate_adaptive, AdaptiveOptions, NoEvents};
-use crate::driver::{integrate_fixed, FixedGrid, FixedOptions, Output, Status};
+use crate::driver::{
+    integrate_fixed, interrupted_message, output_too_large, FixedGrid, FixedOptions, Output, Status,
+    DEFAULT_MAX_OUTPUT_BYTES,
+};
 use crate::error::{CoreError, Result};
 use crate::kernel::Scheme;
 use crate::special::limiting::SecondDerivative;
@@ -48,14 +51,44 @@ pub const RUN_FINISHED: &str = "The simulation reached the end of the time span.
 
 /// Run the closed loop `sys` from `u0` over `(t0, t1)` (t1 > t0), recording at
 /// every step or at `t_eval`. A failure (divergence, non-finite state) or an
-/// interrupt keeps what was computed, with the status and message.
+/// interrupt keeps what was computed, with the status and message. The
+/// output is limited to [`DEFAULT_MAX_OUTPUT_BYTES`] (see [`simulate_limited`]).
 pub fn simulate(
+    scheme: &Scheme,
+    sys: &mut ClosedLoop,
+    span: (f64, f64),
+    u0: &[f64],
+    stepping: &Stepping,
+    t_eval: Option<&[f64]>,
+    keep_going: &mut dyn FnMut() -> bool,
+) -> Result<Trajectory> {
+    simulate_limited(scheme, sys, span, u0, stepping, t_eval, DEFAULT_MAX_OUTPUT_BYTES, keep_going)
+}
+
+/// Values kept per record: t, the state [x, theta, theta'] (3n), tau,
+/// tau_hat, theta'' and the reference (n each), and the integration's own
+/// record of t and the state, alive while the torques are computed.
+fn values_per_record(n: usize) -> f64 {
+    (7 * n + 1 + 3 * n + 1) as f64
+}
+
+/// The ways to record less in a closed-loop run.
+const SIMULATE_REMEDIES: &str =
+    "record fewer points with t_eval (only the end: t_eval=[t1]), take a larger step h, or shorten t_span";
+
+/// [`simulate`] with an output limit: a run whose records are known to need
+/// more than `max_output_bytes` (fixed steps; t_eval; max_step) is refused
+/// before its first step; an adaptive run that reaches the limit stops there
+/// with status -1 and keeps its records.
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_limited(
     scheme: &Scheme,
     sys: &mut ClosedLoop,
     (t0, t1): (f64, f64),
     u0: &[f64],
     stepping: &Stepping,
     t_eval: Option<&[f64]>,
+    max_output_bytes: u64,
     keep_going: &mut dyn FnMut() -> bool,
 ) -> Result<Trajectory> {
     if !(t0.is_finite() && t1.is_finite() && t1 > t0) {
@@ -70,16 +103,28 @@ pub fn simulate(
     if let Some(ts) = t_eval {
         crate::driver::validate_t_eval(ts, (t0, t1), 1e-12)?;
     }
+    if let Stepping::Fixed { h } = stepping {
+        if !(h.is_finite() && *h > 0.0) {
+            return Err(CoreError::invalid("h", format!("must be a positive finite step, got {h}")));
+        }
+    }
+    let points = known_records(sys, (t0, t1), stepping, t_eval);
+    let bytes = points * values_per_record(sys.n()) * 8.0;
+    if bytes > max_output_bytes as f64 {
+        let what = format!("at least {points:.4e} records of a {}-link arm", sys.n());
+        return Err(output_too_large(bytes, max_output_bytes, &what, SIMULATE_REMEDIES));
+    }
     let mut traj = Trajectory { n: sys.n(), t_stop: t0, ..Default::default() };
+    let mut limits = Limits { keep_going, max_output_bytes };
     match sys.controller().period {
         None => {
             sys.hold(None);
             let outputs = t_eval.map(<[f64]>::to_vec);
-            if let Some(end) = segment(scheme, sys, (t0, t1), u0, stepping, outputs, true, keep_going, &mut traj)? {
+            if let Some(end) = segment(scheme, sys, (t0, t1), u0, stepping, outputs, true, &mut limits, &mut traj)? {
                 traj.u_end = end;
             }
         }
-        Some(period) => sampled(scheme, sys, (t0, t1), u0, stepping, t_eval, period, keep_going, &mut traj)?,
+        Some(period) => sampled(scheme, sys, (t0, t1), u0, stepping, t_eval, period, &mut limits, &mut traj)?,
     }
     if traj.status.is_none() {
         traj.status = Some(Status::Finished);
@@ -98,7 +143,7 @@ fn sampled(
     stepping: &Stepping,
     t_eval: Option<&[f64]>,
     period: f64,
-    keep_going: &mut dyn FnMut() -> bool,
+    limits: &mut Limits<'_>,
     traj: &mut Trajectory,
 ) -> Result<()> {
     let n = sys.n();
@@ -123,7 +168,7 @@ fn sampled(
             }
             ts[start..next].to_vec()
         });
-        let end = segment(scheme, sys, (a, b), &u, stepping, outputs, last, keep_going, traj)?;
+        let end = segment(scheme, sys, (a, b), &u, stepping, outputs, last, limits, traj)?;
         match end {
             Some(end) => u = end,
             None => break,
@@ -151,9 +196,10 @@ fn segment(
     stepping: &Stepping,
     outputs: Option<Vec<f64>>,
     last: bool,
-    keep_going: &mut dyn FnMut() -> bool,
+    limits: &mut Limits<'_>,
     traj: &mut Trajectory,
 ) -> Result<Option<Vec<f64>>> {
+    let keep_going = &mut *limits.keep_going;
     let (output, drop_end) = match outputs {
         Some(mut ts) => {
             let asked = ts.last().is_some_and(|&t| (t - b).abs() <= 1e-12 * (b - a).abs().max(1.0));
@@ -166,13 +212,19 @@ fn segment(
     };
     let (sol, naccept, nreject) = match stepping {
         Stepping::Fixed { h } => {
-            let opts = FixedOptions { h: *h, output, second_derivative: SecondDerivative::Exact };
+            let opts = FixedOptions {
+                h: *h,
+                output,
+                second_derivative: SecondDerivative::Exact,
+                max_output_bytes: limits.max_output_bytes,
+            };
             let sol = integrate_fixed(scheme, sys, (a, b), u, &opts, keep_going)?;
             let steps = sol.nsteps;
             (sol, steps, 0)
         }
         Stepping::Adaptive(opts) => {
             let mut o = (**opts).clone();
+            o.max_output_bytes = limits.max_output_bytes;
             o.t_eval = match output {
                 Output::At(ts) => Some(ts),
                 Output::EveryStep => None,
@@ -188,7 +240,9 @@ fn segment(
     let n3 = 3 * sys.n();
     let finished = sol.status == Status::Finished;
     let records = sol.t.len() - usize::from(finished && drop_end && !sol.t.is_empty());
-    record(sys, traj, &sol.t[..records], &sol.y[..records * n3])?;
+    if !record(sys, traj, &sol.t[..records], &sol.y[..records * n3], limits)? {
+        return Ok(None);
+    }
     if !finished {
         traj.status = Some(sol.status);
         traj.message = sol.message;
@@ -201,11 +255,69 @@ fn segment(
     Ok(sol.y.chunks_exact(n3).last().map(<[f64]>::to_vec))
 }
 
+/// What bounds a run besides its span: the interrupt poll and the output limit.
+struct Limits<'a> {
+    keep_going: &'a mut dyn FnMut() -> bool,
+    max_output_bytes: u64,
+}
+
+/// The records a run makes at least, known before it starts: the t_eval
+/// times, or with every step recorded the fixed grid's steps (per control
+/// period when sampled), or |t1 - t0| / max_step adaptive steps.
+fn known_records(sys: &ClosedLoop, (t0, t1): (f64, f64), stepping: &Stepping, t_eval: Option<&[f64]>) -> f64 {
+    if let Some(ts) = t_eval {
+        return ts.len() as f64;
+    }
+    let span = t1 - t0;
+    let steps_over = |length: f64| match stepping {
+        Stepping::Fixed { h } => (length / h).ceil().max(1.0),
+        Stepping::Adaptive(o) => (length / o.max_step).ceil().max(1.0),
+    };
+    match sys.controller().period {
+        Some(period) if period.is_finite() && period > 0.0 => {
+            let segments = (span / period).ceil().max(1.0);
+            segments * steps_over(period.min(span)) + 1.0
+        }
+        _ => steps_over(span) + 1.0,
+    }
+}
+
+/// How often the torque pass over the records polls for an interrupt.
+const RECORDS_PER_POLL: usize = 4096;
+
 /// Append states with what acts at them: the applied torque, tau_hat, theta''.
-fn record(sys: &mut ClosedLoop, traj: &mut Trajectory, ts: &[f64], us: &[f64]) -> Result<()> {
+/// Returns false when the run stopped here (an interrupt, or the output
+/// limit), with the status, message and the records so far in `traj`.
+fn record(
+    sys: &mut ClosedLoop,
+    traj: &mut Trajectory,
+    ts: &[f64],
+    us: &[f64],
+    limits: &mut Limits<'_>,
+) -> Result<bool> {
     let n = sys.n();
     let mut out = StepOutputs::new(n);
-    for (&t, u) in ts.iter().zip(us.chunks_exact(3 * n)) {
+    let record_bytes = values_per_record(n) as u64 * 8;
+    for (k, (&t, u)) in ts.iter().zip(us.chunks_exact(3 * n)).enumerate() {
+        if k > 0 && k % RECORDS_PER_POLL == 0 {
+            let stop = if !(limits.keep_going)() {
+                Some((Status::Interrupted, interrupted_message(ts[k - 1])))
+            } else if traj.t.len() as u64 * record_bytes > limits.max_output_bytes {
+                let bytes = (traj.t.len() as u64 * record_bytes) as f64;
+                let what = format!("the {} records up to t = {}", traj.t.len(), ts[k - 1]);
+                let e = output_too_large(bytes, limits.max_output_bytes, &what, SIMULATE_REMEDIES);
+                Some((Status::Failed, format!("the run stopped at the output limit: {e}; the records so far are kept")))
+            } else {
+                None
+            };
+            if let Some((status, message)) = stop {
+                traj.status = Some(status);
+                traj.message = message;
+                traj.t_stop = ts[k - 1];
+                traj.u_end = us[(k - 1) * 3 * n..k * 3 * n].to_vec();
+                return Ok(false);
+            }
+        }
         sys.outputs(t, u, &mut out)?;
         traj.t.push(t);
         traj.u.extend_from_slice(u);
@@ -214,5 +326,5 @@ fn record(sys: &mut ClosedLoop, traj: &mut Trajectory, ts: &[f64], us: &[f64]) -
         traj.ddtheta.extend_from_slice(&out.ddtheta);
         traj.reference.extend_from_slice(&out.reference);
     }
-    Ok(())
+    Ok(true)
 }

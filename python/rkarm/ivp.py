@@ -10,7 +10,9 @@ method itself, not of an interpolant.
 
 from __future__ import annotations
 
+import difflib
 import math
+import os
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -26,7 +28,7 @@ from .methods import Method
 from .methods import method as lookup_method
 from .systems import BuiltinSystem
 
-__all__ = ["CONTROLLERS", "OdeResult", "solve_ivp"]
+__all__ = ["CONTROLLERS", "DEFAULT_MAX_OUTPUT_BYTES", "OdeResult", "output_limit", "solve_ivp"]
 
 #: Step-size controller presets: (safety, beta, fac_min, fac_max). "hairer"
 #: uses dopri5.f's constants (PI, beta = 0.04), and dop853.f's for DOP853.
@@ -97,6 +99,11 @@ _RESOLVED: dict[str, Method] = {}
 
 
 def _resolve_method(m: str | Method) -> Method:
+    if not isinstance(m, str | Method):
+        raise InvalidArgumentError(
+            f"method: must be a method name such as 'RK45' or 'RK4' (rkarm.methods() lists them) or a "
+            f"rkarm.Method, got {m!r} ({type(m).__name__})"
+        )
     if isinstance(m, str):
         found = _RESOLVED.get(m)
         if found is None:
@@ -131,9 +138,118 @@ def _as_state(y0: ArrayLike) -> NDArray[np.float64]:
 def _as_span(t_span: Sequence[float]) -> tuple[float, float]:
     try:
         t0, t1 = t_span
+        if isinstance(t0, str | bytes) or isinstance(t1, str | bytes):
+            raise TypeError("a string is not a time")
         return float(t0), float(t1)
     except (TypeError, ValueError) as e:
         raise InvalidArgumentError(f"t_span: must be a pair of numbers (t0, t1), got {t_span!r}") from e
+
+
+#: The types a real number argument may have (bool is an int, but not a step or a tolerance).
+_REAL = (int, float, np.integer, np.floating)
+
+
+def _real(name: str, value: Any, example: str) -> float:
+    """A real number argument as a float (finite or not: the caller checks the range)."""
+    if type(value) is float:
+        return value
+    if isinstance(value, _REAL) and not isinstance(value, bool | np.bool_):
+        return float(value)
+    if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf":
+        return float(value)
+    raise InvalidArgumentError(
+        f"{name}: must be a real number such as {example}, got {value!r} ({type(value).__name__})"
+    )
+
+
+def _positive(name: str, value: Any, example: str, allow_inf: bool = False) -> float:
+    x = _real(name, value, example)
+    if not (x > 0 and (allow_inf or math.isfinite(x))):
+        kind = "positive" if allow_inf else "positive and finite"
+        raise InvalidArgumentError(f"{name}: must be {kind}, got {x}; give a number such as {example}")
+    return x
+
+
+def _count(name: str, value: Any, example: str) -> int:
+    """A positive whole number (an integral float such as 1e6 is taken)."""
+    if isinstance(value, int | np.integer) and not isinstance(value, bool | np.bool_):
+        n = int(value)
+    elif isinstance(value, float | np.floating) and math.isfinite(value) and float(value).is_integer():
+        n = int(value)
+    else:
+        raise InvalidArgumentError(f"{name}: must be a positive whole number such as {example}, got {value!r}")
+    if n < 1:
+        raise InvalidArgumentError(f"{name}: must be at least 1, got {n}; give a number such as {example}")
+    return n
+
+
+def _flag(name: str, value: Any) -> bool:
+    if value is None or isinstance(value, bool | np.bool_) or (isinstance(value, int) and value in (0, 1)):
+        return bool(value)
+    raise InvalidArgumentError(f"{name}: must be True or False, got {value!r}")
+
+
+def _as_times(t_eval: ArrayLike) -> NDArray[np.float64]:
+    arr = np.asarray(t_eval)
+    if arr.dtype.kind not in "biuf":
+        raise InvalidArgumentError(
+            f"t_eval: must be an array of real times inside t_span, got {_short(t_eval)} (dtype {arr.dtype})"
+        )
+    te = np.ascontiguousarray(arr, dtype=np.float64)
+    if te.ndim != 1:
+        raise ShapeError(f"t_eval: must be one-dimensional, got shape {te.shape}")
+    return te
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+#: The output limit when neither the argument nor the environment sets one:
+#: 4 GiB, or half the machine's memory where that is less.
+DEFAULT_MAX_OUTPUT_BYTES = 4 << 30
+#: The environment variable that sets the output limit (bytes; 8e9 or 8GiB also read).
+OUTPUT_LIMIT_VARIABLE = "RKARM_MAX_OUTPUT_BYTES"
+_UNITS = {"": 1, "B": 1, "KB": 10**3, "MB": 10**6, "GB": 10**9, "KIB": 2**10, "MIB": 2**20, "GIB": 2**30}
+
+
+def _physical_memory() -> int | None:
+    try:
+        return int(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+_MEMORY = _physical_memory()
+_DEFAULT_LIMIT = DEFAULT_MAX_OUTPUT_BYTES if _MEMORY is None else min(DEFAULT_MAX_OUTPUT_BYTES, _MEMORY // 2)
+
+
+def _parse_bytes(text: str) -> int:
+    cleaned = text.strip().upper().replace(" ", "")
+    digits = cleaned.rstrip("KMGIB")
+    value = float(digits)  # ValueError for anything else
+    unit = _UNITS[cleaned[len(digits) :]]
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(text)
+    return int(value * unit)
+
+
+def output_limit(max_output_bytes: int | float | None = None) -> int:
+    """The largest output (recorded times and states, 8 bytes a value) a run may make, in bytes:
+    ``max_output_bytes`` when given, else the environment variable ``RKARM_MAX_OUTPUT_BYTES``
+    (``8000000000``, ``8e9`` or ``8GiB``), else 4 GiB (half the machine's memory where that is less)."""
+    if max_output_bytes is not None:
+        return _count("max_output_bytes", max_output_bytes, "8 * 2**30 (8 GiB)")
+    env = os.environ.get(OUTPUT_LIMIT_VARIABLE)
+    if env is None or not env.strip():
+        return _DEFAULT_LIMIT
+    try:
+        return _parse_bytes(env)
+    except (ValueError, KeyError) as e:
+        raise InvalidArgumentError(
+            f"{OUTPUT_LIMIT_VARIABLE}={env!r}: must be a positive number of bytes such as 8000000000, 8e9 or 8GiB"
+        ) from e
 
 
 def _result(raw: dict[str, Any], m: Method, h: float | None) -> OdeResult:
@@ -179,9 +295,14 @@ def _controller(spec: str | dict[str, float] | tuple[float, ...], m: Method) -> 
             raise InvalidArgumentError(
                 f"controller: unknown keys {sorted(unknown)}; use safety, beta, fac_min, fac_max"
             )
-        base.update({k: float(v) for k, v in spec.items()})
+        base.update({k: _real(f"controller['{k}']", v, "0.9") for k, v in spec.items()})
         return (base["safety"], base["beta"], base["fac_min"], base["fac_max"])
-    values = tuple(float(v) for v in spec)
+    if not isinstance(spec, list | tuple):
+        raise InvalidArgumentError(
+            f"controller: must be one of {sorted(CONTROLLERS)}, a dict or a tuple (safety, beta, fac_min, fac_max), "
+            f"got {spec!r}"
+        )
+    values = tuple(_real(f"controller[{i}]", v, "0.9") for i, v in enumerate(spec))
     if len(values) != 4:
         raise InvalidArgumentError("controller: give (safety, beta, fac_min, fac_max)")
     return (values[0], values[1], values[2], values[3])
@@ -229,32 +350,29 @@ def _tolerances(rtol: float, atol: float | ArrayLike, n: int) -> tuple[float, fl
     """rtol as a float, atol as a float or an array of shape (n,)."""
     if type(rtol) is float and _RTOL_FLOOR <= rtol < _INF and type(atol) is float and 0.0 <= atol < _INF:
         return rtol, atol  # the common case, valid as given
-    if isinstance(rtol, int | float) and not isinstance(rtol, bool):
-        rr = float(rtol)
-    else:
-        r = np.asarray(rtol, dtype=np.float64)
-        if r.ndim != 0:
-            raise ShapeError(f"rtol: must be a scalar, got shape {r.shape}")
-        rr = float(r)
+    if isinstance(rtol, list | tuple | np.ndarray) and np.ndim(rtol) != 0:
+        raise ShapeError(f"rtol: must be a scalar, got shape {np.shape(rtol)}")
+    rr = _real("rtol", rtol, "1e-6")
     if not (math.isfinite(rr) and rr > 0):
         raise InvalidArgumentError(f"rtol: must be positive and finite, got {rr}")
     if rr < _RTOL_FLOOR:
         warnings.warn(f"rtol={rr} is below 100*eps; using {_RTOL_FLOOR:.3g}", stacklevel=3)
         rr = _RTOL_FLOOR
-    if isinstance(atol, int | float) and not isinstance(atol, bool):
+    if isinstance(atol, _REAL) and not isinstance(atol, bool | np.bool_):
         if not (math.isfinite(atol) and atol >= 0):
-            raise InvalidArgumentError("atol: must be non-negative and finite")
+            raise InvalidArgumentError(f"atol: must be non-negative and finite, got {atol}; give a number such as 1e-9")
         return rr, float(atol)
-    a = np.asarray(atol, dtype=np.float64)
+    raw = np.asarray(atol)
+    if raw.dtype.kind not in "iuf":
+        raise InvalidArgumentError(
+            f"atol: must be a real number such as 1e-9, or one per component of y0, got {_short(atol)}"
+        )
+    a = raw.astype(np.float64)
     if a.ndim > 1 or (a.ndim == 1 and a.shape != (n,)):
         raise ShapeError(f"atol: must be a scalar or have shape ({n},), got {a.shape}")
     if not np.all(np.isfinite(a)) or np.any(a < 0):
         raise InvalidArgumentError("atol: must be non-negative and finite")
     return rr, np.ascontiguousarray(np.atleast_1d(a))
-
-
-#: What max_step and min_step may be.
-_NUMBER = (int, float, np.floating, np.integer)
 
 
 def solve_ivp(
@@ -281,6 +399,8 @@ def solve_ivp(
     jac: Callable[..., ArrayLike] | None = None,
     jvp: Callable[..., ArrayLike] | None = None,
     dfdt: Callable[..., ArrayLike] | None = None,
+    max_output_bytes: int | None = None,
+    **options: Any,
 ) -> OdeResult:
     """Solve y' = fun(t, y), y(t0) = y0, with a Runge-Kutta method of rkarm.
 
@@ -348,6 +468,23 @@ def solve_ivp(
         ``jac(t, y) -> (n, n)``, ``jvp(t, y, v) -> J v``, ``dfdt(t, y) -> f_t``
         for the exact y'' of a Python right-hand side (without ``dfdt``, f_t is
         a forward difference in t).
+    max_output_bytes : int, optional
+        The largest output (recorded times and states, dense output, events;
+        8 bytes a value) the run may make. Default: the environment variable
+        ``RKARM_MAX_OUTPUT_BYTES``, else 4 GiB (half the machine's memory
+        where that is less). A fixed-step run that would record more, or an
+        adaptive run known to (``t_eval``, ``max_step``), is refused before
+        its first step (:class:`rkarm.errors.InvalidArgumentError`, with the
+        size); an adaptive run that reaches the limit stops with status -1,
+        keeping its records.
+
+    Raises
+    ------
+    rkarm.errors.InvalidArgumentError, rkarm.errors.ShapeError
+        An argument (or what ``fun`` returns) rkarm cannot use; the message
+        names it and what to change. An unknown keyword argument too.
+    rkarm.errors.Interrupted
+        On Ctrl-C, with the result so far in ``.partial``.
 
     Returns
     -------
@@ -365,16 +502,15 @@ def solve_ivp(
     >>> bool(abs(res.y[0, -1] - np.exp(-1.0)) < 1e-10)
     True
     """
+    if options:
+        _unknown_options(options)
     m = _resolve_method(method)
     t0, t1 = _as_span(t_span)
     y = _as_state(y0)
+    limit = output_limit(max_output_bytes)
     if args is not None and not isinstance(args, tuple):
         args = tuple(args) if isinstance(args, list) else (args,)
-    te = None
-    if t_eval is not None:
-        te = np.ascontiguousarray(np.asarray(t_eval, dtype=np.float64))
-        if te.ndim != 1:
-            raise ShapeError(f"t_eval: must be one-dimensional, got shape {te.shape}")
+    te = None if t_eval is None else _as_times(t_eval)
     target: Any
     if isinstance(fun, BuiltinSystem):
         target = fun._core  # the core checks its dimension against y0
@@ -394,18 +530,18 @@ def solve_ivp(
                 "dense_output and events need the adaptive integrator (leave h unset); "
                 "with a fixed step h, use t_eval to choose output times"
             )
-        raw = _core.solve_fixed(m._core, target, t0, t1, y, float(h), te, args, second_derivative, jac, jvp, dfdt)
-        return _result(raw, m, float(h))
+        step = _positive("h", h, "0.01")
+        raw = _core.solve_fixed(m._core, target, t0, t1, y, step, te, args, second_derivative, jac, jvp, dfdt, limit)
+        return _result(raw, m, step)
 
     rr, aa = _tolerances(rtol, atol, y.size)
     funcs = terminal = direction = native = None  # no events: the result's t_events, y_events are None
     if events is not None:
         funcs, terminal, direction, native = _event_args(events, y.size)
-    if not (isinstance(max_step, _NUMBER) and isinstance(min_step, _NUMBER)):
-        name, value = ("max_step", max_step) if not isinstance(max_step, _NUMBER) else ("min_step", min_step)
-        raise InvalidArgumentError(f"{name}: must be a number, got {value!r}")
-    if max_step <= 0:
-        raise InvalidArgumentError(f"max_step: must be positive, got {max_step}")
+    max_step = _positive("max_step", max_step, "0.1 (or inf, the default)", allow_inf=True)
+    min_step = _real("min_step", min_step, "0.0")
+    first = None if first_step is None else _positive("first_step", first_step, "1e-3")
+    steps = _count("max_steps", max_steps, "1_000_000")
     # positional: keyword arguments cost the binding a lookup each
     raw = _core.solve_adaptive(
         m._core,
@@ -417,12 +553,12 @@ def solve_ivp(
         aa,
         _controller(controller, m),
         error_estimate,
-        None if first_step is None else float(first_step),
-        float(max_step),
-        float(min_step),
-        int(max_steps),
+        first,
+        max_step,
+        min_step,
+        steps,
         te,
-        bool(dense_output),
+        _flag("dense_output", dense_output),
         funcs,
         terminal,
         direction,
@@ -432,5 +568,22 @@ def solve_ivp(
         jac,
         jvp,
         dfdt,
+        limit,
     )
     return _result(raw, m, None)
+
+
+#: The keyword arguments of solve_ivp, for the message on a misspelt one.
+_KEYWORDS = (
+    "method t_eval dense_output events vectorized args h rtol atol first_step max_step min_step max_steps "
+    "controller error_estimate second_derivative jac jvp dfdt max_output_bytes"
+).split()
+
+
+def _unknown_options(options: dict[str, Any]) -> None:
+    name = next(iter(options))
+    close = difflib.get_close_matches(name, _KEYWORDS, n=3)
+    hint = f"did you mean {', '.join(close)}? " if close else ""
+    raise InvalidArgumentError(
+        f"solve_ivp: unknown keyword argument {name!r}; {hint}the options are {', '.join(_KEYWORDS)}"
+    )

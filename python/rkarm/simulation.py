@@ -23,9 +23,8 @@ from numpy.typing import ArrayLike, NDArray
 from . import _core
 from .control import Controller
 from .errors import Interrupted, InvalidArgumentError
-from .ivp import CONTROLLERS
+from .ivp import CONTROLLERS, _as_span, _as_times, _count, _positive, _resolve_method, output_limit
 from .methods import Method
-from .methods import method as find_method
 from .models import PlanarChain
 
 if TYPE_CHECKING:
@@ -195,7 +194,10 @@ class Trajectory:
 def _vector(name: str, v: ArrayLike | None, n: int) -> Array:
     if v is None:
         return np.zeros(n)
-    a = np.asarray(v, dtype=np.float64).reshape(-1)
+    raw = np.asarray(v)
+    if raw.dtype.kind not in "biuf":
+        raise InvalidArgumentError(f"{name}: must be {n} real numbers (one per joint, rad), got {v!r}")
+    a = raw.astype(np.float64).reshape(-1)
     if a.shape != (n,):
         raise InvalidArgumentError(f"{name}: expected {n} entries (one per joint), got {a.size}")
     if not np.all(np.isfinite(a)):
@@ -213,9 +215,19 @@ def adaptive_spec(
 ) -> tuple[Any, ...]:
     """The core's adaptive options for a closed loop of ``dim`` states (defaults rtol 1e-6, atol 1e-9,
     Hairer's PI controller); shared by :func:`simulate` and :func:`rkarm.simulate_batch`."""
-    r = 1e-6 if rtol is None else float(rtol)
-    a = np.broadcast_to(np.asarray(1e-9 if atol is None else atol, dtype=np.float64), (dim,))
-    return (r, a.tolist(), CONTROLLERS["hairer"], first_step, float(max_step), int(max_steps))
+    r = 1e-6 if rtol is None else _positive("rtol", rtol, "1e-6")
+    raw = np.asarray(1e-9 if atol is None else atol)
+    if raw.dtype.kind not in "iuf" or not np.all(np.isfinite(raw)) or np.any(raw < 0):
+        raise InvalidArgumentError(f"atol: must be a non-negative real number such as 1e-9 (or {dim}), got {atol!r}")
+    try:
+        a = np.broadcast_to(raw.astype(np.float64), (dim,))
+    except ValueError:
+        raise InvalidArgumentError(
+            f"atol: must be one number, or one per state component ({dim}: [x, theta, theta']), got shape {raw.shape}"
+        ) from None
+    first = None if first_step is None else _positive("first_step", first_step, "1e-3")
+    top = _positive("max_step", max_step, "0.01 (or inf, the default)", allow_inf=True)
+    return (r, a.tolist(), CONTROLLERS["hairer"], first, top, _count("max_steps", max_steps, "10_000_000"))
 
 
 def scenario_stepping(
@@ -249,6 +261,7 @@ def simulate(
     max_step: float = math.inf,
     max_steps: int = 10_000_000,
     progress: bool = False,
+    max_output_bytes: int | None = None,
 ) -> Trajectory:
     """Simulate the arm under a controller.
 
@@ -273,6 +286,14 @@ def simulate(
         Record only at these times (default: every step).
     progress : bool
         Show a progress bar (rich); the run is then made in about 100 pieces.
+    max_output_bytes : int, optional
+        The largest output the run may record (t, the state, the torques, theta''
+        and the reference at each record; 8 bytes a value). Default: the
+        environment variable ``RKARM_MAX_OUTPUT_BYTES``, else 4 GiB (half the
+        machine's memory where that is less). A run known to need more (fixed
+        steps, ``t_eval``, ``max_step``) is refused before it starts
+        (:class:`rkarm.errors.InvalidArgumentError`, naming the size); an
+        adaptive run that reaches it stops with status -1, keeping its records.
 
     Returns
     -------
@@ -283,6 +304,8 @@ def simulate(
 
     Raises
     ------
+    rkarm.errors.InvalidArgumentError, rkarm.errors.ShapeError
+        An argument rkarm cannot use; the message names it and what to change.
     rkarm.errors.Interrupted
         On Ctrl-C, with the trajectory so far in ``.partial``.
     """
@@ -313,17 +336,20 @@ def simulate(
     if th0 is None:
         raise InvalidArgumentError("theta0: the initial pose is required (one angle per joint, rad)")
     u0 = np.concatenate([_vector("integral0", integral0, n), th0, _vector("dtheta0", dtheta0, n)])
-    t0, t1 = (float(t_span[0]), float(t_span[1]))
-    m = find_method(method or "RK4")
+    t0, t1 = _as_span(t_span)
+    m = _resolve_method("RK4" if method is None else method)
+    if h is not None:
+        h = _positive("h", h, "0.001")
     loop = controller._core_loop(chain, th0)
     adaptive = None if h is not None else adaptive_spec(rtol, atol, 3 * n, first_step, max_step, max_steps)
-    te = None if t_eval is None else np.ascontiguousarray(t_eval, dtype=np.float64)
+    te = None if t_eval is None else _as_times(t_eval)
     rt = None if adaptive is None else float(adaptive[0])
+    limit = output_limit(max_output_bytes)
     try:
         if progress:
-            raw = _run_with_progress(loop, m, (t0, t1), u0, h, adaptive, te, controller)
+            raw = _run_with_progress(loop, m, (t0, t1), u0, h, adaptive, te, controller, limit)
         else:
-            raw = loop.simulate(m._core, t0, t1, u0, h, adaptive, te)
+            raw = loop.simulate(m._core, t0, t1, u0, h, adaptive, te, limit)
     except Interrupted as exc:
         partial = exc.partial
         if isinstance(partial, dict):
@@ -341,6 +367,7 @@ def _run_with_progress(
     adaptive: tuple[Any, ...] | None,
     t_eval: Array | None,
     controller: Controller,
+    limit: int,
 ) -> dict[str, Any]:
     """The run in pieces with a progress bar. Piece boundaries lie on the fixed-step grid of a
     continuous controller, or on the sample instants of a sampled one (where the core restarts
@@ -348,6 +375,7 @@ def _run_with_progress(
     adaptive run restarts its step-size selection at each boundary."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
+    _check_output_size(span, h, adaptive, t_eval, controller, u0.size, limit)
     t0, t1 = span
     unit = controller.period or h or (t1 - t0) / 100
     per_piece = max(1, round((t1 - t0) / unit / 100))
@@ -364,7 +392,7 @@ def _run_with_progress(
                 last = b == t1
                 te = t_eval[(t_eval >= a) & ((t_eval < b) | last)]
             try:
-                raw = loop.simulate(m._core, a, b, u, h, adaptive, te)
+                raw = loop.simulate(m._core, a, b, u, h, adaptive, te, limit)
                 pieces.append(raw)
                 bar.update(task, completed=b - t0, t=b)
             except Interrupted as exc:
@@ -378,6 +406,42 @@ def _run_with_progress(
                 break
             u = np.asarray(raw["u_end"], dtype=np.float64)
     return _join(pieces, every_step=t_eval is None)
+
+
+def _check_output_size(
+    span: tuple[float, float],
+    h: float | None,
+    adaptive: tuple[Any, ...] | None,
+    t_eval: Array | None,
+    controller: Controller,
+    dim: int,
+    limit: int,
+) -> None:
+    """The core's up-front output check (control/simulate.rs, known_records) for a run made in pieces,
+    each of which the core checks alone."""
+    t0, t1 = span
+    if not (math.isfinite(t0) and math.isfinite(t1) and t1 > t0):
+        return  # the core's message
+    step = h if h is not None else (adaptive[4] if adaptive is not None else math.inf)
+
+    def steps_over(length: float) -> float:
+        return max(1.0, math.ceil(length / step))
+
+    if t_eval is not None:
+        records = float(t_eval.size)
+    elif controller.period:
+        records = max(1.0, math.ceil((t1 - t0) / controller.period)) * steps_over(min(controller.period, t1 - t0)) + 1
+    else:
+        records = steps_over(t1 - t0) + 1
+    n = dim // 3
+    size = records * (10 * n + 2) * 8
+    if size > limit:
+        raise InvalidArgumentError(
+            f"output: at least {records:.4e} records of a {n}-link arm need {size / 2**30:.3f} GiB of memory, above "
+            f"the limit of {limit / 2**30:.3f} GiB (max_output_bytes, or the environment variable "
+            "RKARM_MAX_OUTPUT_BYTES); record fewer points with t_eval (only the end: t_eval=[t1]), take a larger "
+            "step h, or shorten t_span, or raise the limit"
+        )
 
 
 def _join(pieces: list[dict[str, Any]], every_step: bool) -> dict[str, Any]:

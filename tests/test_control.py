@@ -223,7 +223,9 @@ def test_ctrl_c_keeps_the_trajectory_so_far() -> None:
     timer.start()
     try:
         with pytest.raises(Interrupted) as info:
-            rkarm.simulate(sc, h=2e-6)  # 15 million steps: far longer than the timer
+            # 15 million steps: far longer than the timer; their records (7 GB) exceed the default
+            # output limit, which would refuse the run before it starts
+            rkarm.simulate(sc, h=2e-6, max_output_bytes=16 << 30)
     finally:
         timer.cancel()
     part = info.value.partial

@@ -184,9 +184,9 @@ def test_an_adaptive_simulation_at_the_limit_stops_and_keeps_its_records() -> No
 BAD_ARGUMENTS = [
     ({"h": "small"}, InvalidArgumentError, "h: must be a real number"),
     ({"h": True}, InvalidArgumentError, "h: must be a real number"),
-    ({"h": -0.1}, InvalidArgumentError, "h: must be positive"),
-    ({"h": math.nan}, InvalidArgumentError, "h: must be positive"),
-    ({"h": math.inf}, InvalidArgumentError, "h: must be positive"),
+    ({"h": -0.1}, InvalidArgumentError, "h: must be a positive finite step"),
+    ({"h": math.nan}, InvalidArgumentError, "h: must be a positive finite step"),
+    ({"h": math.inf}, InvalidArgumentError, "h: must be a positive finite step"),
     ({"rtol": "tight"}, InvalidArgumentError, "rtol: must be a real number"),
     ({"rtol": [1e-3, 1e-3]}, ShapeError, "rtol: must be a scalar"),
     ({"rtol": -1.0}, InvalidArgumentError, "rtol: must be positive"),
@@ -247,7 +247,7 @@ def test_a_bad_argument_is_named_with_what_to_change(change, error, words, fixed
     ("change", "words"),
     [
         ({"h": "small"}, "h: must be a real number"),
-        ({"h": 0.0}, "h: must be positive"),
+        ({"h": 0.0}, "h: must be a positive finite step"),
         ({"rtol": "tight"}, "rtol: must be a real number"),
         ({"atol": "x"}, "atol: must be a non-negative real number"),
         ({"atol": [1e-9] * 3}, "atol: must be one number, or one per state component (6"),

@@ -162,10 +162,11 @@ def _real(name: str, value: Any, example: str) -> float:
     )
 
 
-def _positive(name: str, value: Any, example: str, allow_inf: bool = False) -> float:
+def _positive(name: str, value: Any, example: str, allow_inf: bool = False, noun: str = "") -> float:
+    """A positive real number argument (finite unless ``allow_inf``); ``noun`` names what it is."""
     x = _real(name, value, example)
     if not (x > 0 and (allow_inf or math.isfinite(x))):
-        kind = "positive" if allow_inf else "positive and finite"
+        kind = "positive" if allow_inf else "positive and finite" if not noun else f"a positive finite {noun}"
         raise InvalidArgumentError(f"{name}: must be {kind}, got {x}; give a number such as {example}")
     return x
 
@@ -530,7 +531,7 @@ def solve_ivp(
                 "dense_output and events need the adaptive integrator (leave h unset); "
                 "with a fixed step h, use t_eval to choose output times"
             )
-        step = _positive("h", h, "0.01")
+        step = _positive("h", h, "0.01", noun="step")
         raw = _core.solve_fixed(m._core, target, t0, t1, y, step, te, args, second_derivative, jac, jvp, dfdt, limit)
         return _result(raw, m, step)
 

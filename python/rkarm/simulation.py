@@ -339,7 +339,7 @@ def simulate(
     t0, t1 = _as_span(t_span)
     m = _resolve_method("RK4" if method is None else method)
     if h is not None:
-        h = _positive("h", h, "0.001")
+        h = _positive("h", h, "0.001", noun="step")
     loop = controller._core_loop(chain, th0)
     adaptive = None if h is not None else adaptive_spec(rtol, atol, 3 * n, first_step, max_step, max_steps)
     te = None if t_eval is None else _as_times(t_eval)

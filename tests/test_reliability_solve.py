@@ -305,6 +305,21 @@ def test_ctrl_c_during_simulate_raises_interrupted_with_the_records(delay) -> No
     assert part.tau.shape == (part.t.size, 6) and np.all(np.isfinite(part.tau))
 
 
+def test_ctrl_c_during_a_sampled_simulation_with_short_periods_raises_interrupted() -> None:
+    # two steps per control period: the driver's own poll (every 4096 steps of a period) is never
+    # reached, so the loop over the periods polls
+    arm = PlanarChain([1.0] * 6, [1.0] * 6)
+    c = PID(target=(0.1,) * 6, kp=30.0, kd=10.0, period=4e-4)
+    timer = interrupt_after(0.3)
+    try:
+        with pytest.raises(Interrupted) as info:
+            rkarm.simulate(arm, c, (0.0, 1e3), theta0=[0.0] * 6, h=2e-4, t_eval=[1e3])  # 2.5 million periods
+    finally:
+        timer.cancel()
+    part = info.value.partial
+    assert isinstance(part, rkarm.Trajectory) and part.status == -2 and 0 < part.samples < 2_500_000
+
+
 @pytest.mark.parametrize("h", [None, 1e-7])
 def test_ctrl_c_during_solve_ivp_of_a_builtin_system_keeps_the_result(h) -> None:
     sys = rkarm.systems.LinearSystem([[0.0, 1.0], [-1.0, 0.0]])
@@ -374,3 +389,46 @@ def test_solve_ivp_gives_a_result_or_an_rkarm_error(t_span, h, rtol, atol, metho
     except RkarmError:
         return
     check_result(res, t_span, t_eval is not None)
+
+
+short_spans = st.one_of(
+    st.tuples(st.floats(-1, 2), st.floats(-1, 2)),
+    st.tuples(st.floats(allow_nan=True, allow_infinity=True), st.floats(allow_nan=True, allow_infinity=True)),
+    st.lists(st.floats(-1, 1), max_size=3).map(tuple),
+)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    t_span=short_spans,
+    h=st.one_of(st.none(), st.floats(min_value=1e-2, max_value=10.0), st.sampled_from([0.0, -1.0, math.nan, "x"])),
+    rtol=st.one_of(st.none(), numbers),
+    method=st.one_of(st.sampled_from(["RK4", "DOPRI5", "Euler", "RKCeM"]), st.integers()),
+    t_eval=st.one_of(st.none(), st.lists(st.one_of(st.floats(-10, 10), st.just(math.nan)), max_size=3)),
+    period=st.one_of(st.none(), st.floats(1e-2, 1.0)),
+)
+def test_simulate_gives_a_trajectory_or_an_rkarm_error(t_span, h, rtol, method, t_eval, period):
+    arm = PlanarChain([1.0, 2.0], [1.0, 0.8])
+    c = PID(target=(0.3, 0.1), kp=30.0, kd=10.0, period=period)
+    try:
+        with np.errstate(all="ignore"):
+            tr = rkarm.simulate(
+                arm,
+                c,
+                t_span,
+                theta0=[0.0, 0.0],
+                h=h,
+                rtol=rtol,
+                method=method,
+                t_eval=t_eval,
+                max_output_bytes=1 << 20,
+                max_steps=5_000,
+            )
+    except RkarmError:
+        return
+    t0, t1 = (float(t) for t in t_span)
+    assert tr.status in (-1, 0) and t0 < t1
+    assert np.all((tr.t >= t0) & (tr.t <= t1 + 1e-9 * (t1 - t0)))
+    if tr.status == 0 and t_eval is None:
+        assert tr.t[0] == t0 and tr.t[-1] == t1
+    assert tr.theta.shape == (tr.t.size, 2)

@@ -317,8 +317,8 @@ fn validate(n: usize, t0: f64, t1: f64, y0: &[f64], o: &AdaptiveOptions) -> Resu
 }
 
 /// The ways to record less in an adaptive run.
-const ADAPTIVE_REMEDIES: &str =
-    "record fewer points with t_eval (only the end: t_eval=[t1]), leave out dense_output, or loosen max_step";
+const ADAPTIVE_REMEDIES: &str = "record fewer points with t_eval (only the end: t_eval=[t1]), leave out \
+                                 dense_output, raise max_step or loosen the tolerances";
 
 /// Refuse up front a run whose output is known to exceed the limit: the
 /// t_eval records, or with every step recorded at least |t1 - t0| / max_step

@@ -115,7 +115,7 @@ pub fn simulate_limited(
         return Err(output_too_large(bytes, max_output_bytes, &what, SIMULATE_REMEDIES));
     }
     let mut traj = Trajectory { n: sys.n(), t_stop: t0, ..Default::default() };
-    let mut limits = Limits { keep_going, max_output_bytes };
+    let mut limits = Limits { keep_going, max_output_bytes, since_poll: 0 };
     match sys.controller().period {
         None => {
             sys.hold(None);
@@ -156,6 +156,16 @@ fn sampled(
     for k in 0..segments {
         let last = k + 1 == segments;
         let (a, b) = (grid.at(k), if last { t1 } else { grid.at(k + 1) });
+        // the driver polls every few thousand steps of one segment, which a
+        // short control period never reaches: poll here too
+        if k > 0 && k % SEGMENTS_PER_POLL == 0 && !(limits.keep_going)() {
+            traj.status = Some(Status::Interrupted);
+            traj.message = interrupted_message(a);
+            traj.t_stop = a;
+            traj.u_end = u;
+            sys.hold(None);
+            return Ok(());
+        }
         // the law sees the state at the sample instant (command ignores the held torque);
         // its torque acts until the next one
         sys.command(a, &u, &mut tau, &mut tau_hat)?;
@@ -259,6 +269,9 @@ fn segment(
 struct Limits<'a> {
     keep_going: &'a mut dyn FnMut() -> bool,
     max_output_bytes: u64,
+    /// Records made since the torque pass last polled (counted across the
+    /// segments of a sampled run, whose segments are often short).
+    since_poll: usize,
 }
 
 /// The records a run makes at least, known before it starts: the t_eval
@@ -284,6 +297,8 @@ fn known_records(sys: &ClosedLoop, (t0, t1): (f64, f64), stepping: &Stepping, t_
 
 /// How often the torque pass over the records polls for an interrupt.
 const RECORDS_PER_POLL: usize = 4096;
+/// How often a sampled run polls for an interrupt between its control periods.
+const SEGMENTS_PER_POLL: u64 = 256;
 
 /// Append states with what acts at them: the applied torque, tau_hat, theta''.
 /// Returns false when the run stopped here (an interrupt, or the output
@@ -299,7 +314,9 @@ fn record(
     let mut out = StepOutputs::new(n);
     let record_bytes = values_per_record(n) as u64 * 8;
     for (k, (&t, u)) in ts.iter().zip(us.chunks_exact(3 * n)).enumerate() {
-        if k > 0 && k % RECORDS_PER_POLL == 0 {
+        limits.since_poll += 1;
+        if k > 0 && limits.since_poll >= RECORDS_PER_POLL {
+            limits.since_poll = 0;
             let stop = if !(limits.keep_going)() {
                 Some((Status::Interrupted, interrupted_message(ts[k - 1])))
             } else if traj.t.len() as u64 * record_bytes > limits.max_output_bytes {

@@ -63,6 +63,12 @@ def test_output_times_inside_a_long_step_are_values_of_the_method(method) -> Non
     assert back.t.tolist() == [0.5, 0.0] and back.y[0, 0] > 1.0
 
 
+def test_a_step_below_the_resolution_of_the_times_is_refused() -> None:
+    # t + h would round to t: the run would take 1e12 steps that do not advance time
+    with pytest.raises(InvalidArgumentError, match="h: 1e-12 is below the resolution of the times near t = 1000000"):
+        rkarm.solve_ivp(decay, (1e6, 1e6 + 1), [1.0], method="RK4", h=1e-12, t_eval=[1e6 + 1])
+
+
 def test_a_step_slightly_shorter_than_the_span_takes_two_steps() -> None:
     res = solve(decay, (0.0, 1.0), [1.0], method="RK4", h=1.0 - 1e-6)
     assert res.nsteps == 2 and res.t[-1] == 1.0

@@ -198,6 +198,18 @@ pub(crate) fn validate(t0: f64, t1: f64, h: f64, y0: &[f64], output: &Output) ->
     if let Output::At(ts) = output {
         validate_t_eval(ts, (t0, t1), SAME_POINT)?;
     }
+    let t_max = t0.abs().max(t1.abs());
+    if h <= 4.0 * f64::EPSILON * t_max {
+        // t + h would round to t (or nearly): the steps would not advance time
+        return Err(CoreError::invalid(
+            "h",
+            format!(
+                "{h} is below the resolution of the times near t = {t_max} (about {:.3e}); take a larger step \
+                 or shift t_span towards 0",
+                f64::EPSILON * t_max
+            ),
+        ));
+    }
     let steps = (t1 - t0).abs() / h;
     if steps > 1e12 {
         return Err(CoreError::invalid(

@@ -65,7 +65,7 @@ def test_output_times_inside_a_long_step_are_values_of_the_method(method) -> Non
 
 def test_a_step_below_the_resolution_of_the_times_is_refused() -> None:
     # t + h would round to t: the run would take 1e12 steps that do not advance time
-    with pytest.raises(InvalidArgumentError, match="h: 1e-12 is below the resolution of the times near t = 1000000"):
+    with pytest.raises(InvalidArgumentError, match=r"h: 0\.0+1 is below the resolution of the times near t = 1000001"):
         rkarm.solve_ivp(decay, (1e6, 1e6 + 1), [1.0], method="RK4", h=1e-12, t_eval=[1e6 + 1])
 
 

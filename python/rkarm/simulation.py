@@ -355,7 +355,13 @@ def simulate(
         if isinstance(partial, dict):
             partial = _trajectory(partial, chain, controller, m, h, rt, name, warn=False)
         raise Interrupted(str(exc), partial) from None
-    return _trajectory(raw, chain, controller, m, h, rt, name)
+    try:
+        return _trajectory(raw, chain, controller, m, h, rt, name)
+    except KeyboardInterrupt:
+        # Ctrl-C while the arrays are assembled: the run is complete, and kept
+        whole = _trajectory(raw, chain, controller, m, h, rt, name, warn=False)
+        message = "interrupted after the run; the whole trajectory is in the exception's .partial"
+        raise Interrupted(message, whole) from None
 
 
 def _run_with_progress(

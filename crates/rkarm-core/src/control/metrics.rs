@@ -12,7 +12,10 @@
 //! - peak torque: max |tau|; IAE: the integral of |e| (trapezoids).
 //!
 //! For d = 0 (a joint that starts on its target) rise and settling time are
-//! NaN and the overshoot is 0.
+//! NaN and the overshoot is 0. So for a step below [`STEP_RESOLUTION`]: the
+//! figures are ratios to d, and a step within rounding of zero (a joint that
+//! starts on its target up to the last bits) would turn round-off into an
+//! overshoot of 1e14 %.
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointMetrics {
@@ -38,6 +41,11 @@ impl JointMetrics {
 
 /// Settling band, as a fraction of the step.
 pub const SETTLING_BAND: f64 = 0.02;
+
+/// A step |d| at most this fraction of max(1, |theta_f|) is no step (d = 0):
+/// a nanoradian is far below any step response worth measuring, and far above
+/// the rounding of the start or the target.
+pub const STEP_RESOLUTION: f64 = 1e-9;
 
 /// Metrics of joint `i` of an n-joint record: `t` (m), `theta` and `tau`
 /// time-major (m x n), `target` the final reference value of the joint.
@@ -107,7 +115,9 @@ impl<const N: usize> MetricsAccumulator<N> {
         if self.records == 0 {
             (self.t0, self.q0) = (t, q);
             for r in 0..N {
-                self.inv_step[r] = 1.0 / (self.target[r] - q[r]);
+                let d = self.target[r] - q[r];
+                let no_step = d.abs() <= STEP_RESOLUTION * self.target[r].abs().max(1.0);
+                self.inv_step[r] = if no_step { f64::INFINITY } else { 1.0 / d };
             }
         }
         let (mut err, mut p) = ([0.0; N], [0.0; N]);
@@ -233,6 +243,28 @@ mod tests {
         let m = joint_metrics(&t, &theta, &vec![0.0; t.len()], 1, 0, 1.0);
         let expected = 100.0 * (-std::f64::consts::PI * zeta / (1.0 - zeta * zeta).sqrt()).exp();
         assert!((m.overshoot_percent - expected).abs() < 1e-3, "{m:?} vs {expected}");
+    }
+
+    /// A joint that starts on its target up to rounding has no step response: the same
+    /// figures as one that starts on it exactly, not round-off divided by round-off.
+    #[test]
+    fn a_step_within_rounding_of_zero_is_no_step() {
+        let t: Vec<f64> = (0..=100).map(|k| k as f64 * 1e-2).collect();
+        let target = 0.7;
+        let wobble = |s: f64| 1e-9 * (10.0 * s).sin();
+        for start in [target, target * (1.0 + 1e-14), target - 4e-16] {
+            let theta: Vec<f64> = t.iter().map(|&s| if s == 0.0 { start } else { target + wobble(s) }).collect();
+            let m = joint_metrics(&t, &theta, &vec![0.0; t.len()], 1, 0, target);
+            assert_eq!(m.overshoot_percent, 0.0, "start {start}: {m:?}");
+            assert!(m.rise_time.is_nan() && m.settling_time.is_nan(), "start {start}: {m:?}");
+        }
+        // a step just above the resolution is measured as a step
+        let start = target - 1e-8;
+        let theta: Vec<f64> = t.iter().map(|&s| if s == 0.0 { start } else { target }).collect();
+        let m = joint_metrics(&t, &theta, &vec![0.0; t.len()], 1, 0, target);
+        // (the interpolated crossings of 10 %, 90 % and the 2 % band within the first record interval)
+        assert!((m.rise_time - 0.008).abs() < 1e-12 && (m.settling_time - 0.0098).abs() < 1e-12, "{m:?}");
+        assert_eq!(m.overshoot_percent, 0.0);
     }
 
     #[test]

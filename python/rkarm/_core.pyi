@@ -89,7 +89,7 @@ def method_from_parts(
     name: str,
     a: list[list[str]],
     b: list[str],
-    c: list[str],
+    c: list[str] | None,
     claimed_order: int,
     *,
     aliases: list[str] = ...,

@@ -19,6 +19,7 @@ Examples
 
 from __future__ import annotations
 
+import math
 import numbers
 import os
 from collections.abc import Iterable, Sequence
@@ -29,7 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from . import _core as _ext
-from .errors import MethodFileError
+from .errors import InvalidArgumentError, MethodFileError, UnknownMethodError
 
 __all__ = ["DenseOutput", "EmbeddedWeights", "Method", "method", "methods"]
 
@@ -166,12 +167,25 @@ class Method:
         MethodFileError
             Naming the file and the key that is wrong.
         """
+        if not isinstance(path, str | os.PathLike):
+            raise InvalidArgumentError(
+                f"path: expected the path of a method file (str or os.PathLike), got {type(path).__name__} {path!r}"
+            )
         p = Path(path)
-        try:
-            text = p.read_text(encoding="utf-8")
-        except OSError as e:
-            raise MethodFileError(f"{p}: cannot read the method file: {e.strerror}") from e
-        return cls._from_core(_ext.method_from_toml(text, str(p), strict))
+        return cls.from_toml_text(_read_method_file(p), origin=str(p), strict=strict)
+
+    @classmethod
+    def from_toml_text(cls, text: str, *, origin: str = "<text>", strict: bool = True) -> Method:
+        """Load a method from the text of a method file; ``origin`` names it in errors.
+
+        Raises
+        ------
+        MethodFileError
+            Naming ``origin``, the key (or the line of a syntax error) and what to change.
+        """
+        if not isinstance(text, str):
+            raise InvalidArgumentError(f"text: expected the text of a method file (str), got {type(text).__name__}")
+        return cls._from_core(_ext.method_from_toml(text, str(origin), bool(strict)))
 
     @classmethod
     def from_arrays(
@@ -205,44 +219,35 @@ class Method:
         name, claimed_order : the method's name and the order it claims.
         embedded : sequence of (claimed_order, b_hat)
         """
-        s = len(b)
-        if len(A) != s:
-            raise MethodFileError(f"<arrays>: key 'A': expected {s} rows to match b, found {len(A)}")
-        used_float = False
-
-        def text(x: Any) -> str:
-            nonlocal used_float
-            if isinstance(x, str):
-                return x
-            if isinstance(x, numbers.Rational):
-                return f"{x.numerator}/{x.denominator}"
-            if isinstance(x, numbers.Real):
-                used_float = True
-                return repr(float(x))
-            raise MethodFileError(f"<arrays>: coefficient {x!r} is not a number")
-
-        rows = [[text(x) for x in row] for row in A]
-        if c is None:
-            c_text = [str(sum((Fraction(t) for t in row[:i]), Fraction(0))) for i, row in enumerate(rows)]
-        else:
-            c_text = [text(x) for x in c]
-        b_text = [text(x) for x in b]
-        emb = [(int(o), [text(x) for x in w]) for o, w in embedded]
-        tol = None if tolerance is None else str(tolerance)
+        if not isinstance(name, str):
+            raise MethodFileError(f"<arrays>: key 'name': expected a string, got {type(name).__name__}")
+        order = _order_argument("claimed_order", claimed_order)
+        b_text = _coefficients("b", b)
+        s = len(b_text)
+        rows = _rows(A, s)
+        c_text = None if c is None else _coefficients("c", c)
+        emb = []
+        for k, item in enumerate(_sequence("embedded", embedded)):
+            pair = _sequence(f"embedded[{k}]", item)
+            if len(pair) != 2:
+                raise MethodFileError(f"<arrays>: key 'embedded[{k}]': expected a pair (claimed_order, b_hat)")
+            emb.append((_order_argument(f"embedded[{k}] order", pair[0]), _coefficients(f"embedded[{k}].b", pair[1])))
+        used_float = any(t.used_float for t in (b_text, c_text or _Texts(), *rows, *(w for _, w in emb)))
+        tol = None if tolerance is None else _text("tolerance", tolerance)
         if used_float and tol is None:
             tol = "1e-12"
         core = _ext.method_from_parts(
             name,
-            rows,
-            b_text,
-            c_text,
-            claimed_order,
-            aliases=list(aliases),
-            title=title,
-            source=source,
+            [list(r) for r in rows],
+            list(b_text),
+            None if c_text is None else list(c_text),
+            order,
+            aliases=[str(a) for a in _sequence("aliases", aliases)],
+            title=str(title),
+            source=str(source),
             tolerance=tol,
-            embedded=emb,
-            strict=strict,
+            embedded=[(o, list(w)) for o, w in emb],
+            strict=bool(strict),
         )
         return cls._from_core(core)
 
@@ -263,6 +268,100 @@ class Method:
         return f"Method({self.name!r}, stages={self.stages}, order={self.order}{emb}{fam})"
 
 
+class _Texts(list[str]):
+    """Coefficient strings, remembering whether any came from a float."""
+
+    used_float = False
+
+
+def _text(key: str, x: Any) -> str:
+    """One coefficient as the string the core parses; the error names its key."""
+    if isinstance(x, str):
+        return x
+    if isinstance(x, bool):
+        raise MethodFileError(f"<arrays>: key '{key}': {x!r} is a bool, not a coefficient; write 0 or 1")
+    if isinstance(x, numbers.Rational):
+        # the core's limit is MAX_DIGITS = 1000 digits a side; Python refuses str() beyond 4300
+        if max(abs(int(x.numerator)), int(x.denominator)).bit_length() > 3330:
+            raise MethodFileError(
+                f"<arrays>: key '{key}': the coefficient has more than 1000 digits, "
+                "beyond rkarm's limit of 1000 per number"
+            )
+        return f"{x.numerator}/{x.denominator}"
+    if isinstance(x, numbers.Real):
+        v = float(x)
+        if not math.isfinite(v):
+            raise MethodFileError(f"<arrays>: key '{key}': {v!r} is not a finite number; give a finite coefficient")
+        return repr(v)
+    raise MethodFileError(
+        f"<arrays>: key '{key}': {x!r} ({type(x).__name__}) is not a number; "
+        'give a Fraction, an int, a float or a string such as "-35/144"'
+    )
+
+
+def _sequence(key: str, xs: Any) -> list[Any]:
+    """A list from a sequence or array; a string, a mapping or a scalar is an error naming the key."""
+    if isinstance(xs, str | bytes | dict) or not isinstance(xs, Iterable):
+        raise MethodFileError(f"<arrays>: key '{key}': expected a sequence, got {type(xs).__name__} {xs!r:.60}")
+    return list(xs)
+
+
+def _coefficients(key: str, xs: Any) -> _Texts:
+    out = _Texts()
+    for i, x in enumerate(_sequence(key, xs)):
+        out.append(_text(f"{key}[{i}]", x))
+        out.used_float = out.used_float or (isinstance(x, numbers.Real) and not isinstance(x, numbers.Rational))
+    return out
+
+
+def _rows(A: Any, s: int) -> list[_Texts]:
+    rows = _sequence("A", A)
+    if len(rows) != s:
+        raise MethodFileError(f"<arrays>: key 'A': expected {s} rows to match b, found {len(rows)}")
+    return [_coefficients(f"A[{i}]", row) for i, row in enumerate(rows)]
+
+
+def _order_argument(key: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or not 1 <= int(value) <= 10**6:
+        raise MethodFileError(f"<arrays>: key '{key}': expected a positive integer, got {value!r}")
+    return int(value)
+
+
+_MAX_FILE_BYTES = 4 << 20
+"""The largest method file rkarm reads (the core's ``method::MAX_FILE_BYTES``)."""
+
+
+def _read_method_file(p: Path) -> str:
+    """The text of a method file, or a MethodFileError saying why it cannot be read."""
+    try:
+        if p.is_dir():
+            raise MethodFileError(
+                f"{p}: cannot read the method file: it is a directory; give the path of a *.toml file"
+            )
+        with p.open("rb") as f:
+            data = f.read(_MAX_FILE_BYTES + 1)  # a bounded read: /dev/zero or a huge file is not read whole
+    except FileNotFoundError:
+        raise MethodFileError(
+            f"{p}: cannot read the method file: there is no such file; check the path "
+            "(`rkarm methods` lists the built-in methods)"
+        ) from None
+    except OSError as e:
+        raise MethodFileError(f"{p}: cannot read the method file: {e.strerror or e}") from None
+    if len(data) > _MAX_FILE_BYTES:
+        raise MethodFileError(
+            f"{p}: the file has more than {_MAX_FILE_BYTES} bytes, rkarm's limit for a method file; "
+            "is it the right file?"
+        )
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = data[: e.start].count(b"\n") + 1
+        raise MethodFileError(
+            f"{p}: line {line}: not UTF-8 text (byte {data[e.start]:#04x} at offset {e.start}); "
+            "save the method file as UTF-8"
+        ) from None
+
+
 @cache
 def _builtin(name: str) -> Method:
     return Method._from_core(_ext.builtin_method(name))
@@ -279,7 +378,12 @@ def method(name: str | Method) -> Method:
     if isinstance(name, Method):
         return name
     if not isinstance(name, str):
-        raise TypeError(f"method must be a name or a rkarm.Method, not {type(name).__name__}")
+        raise InvalidArgumentError(
+            "method: expected a method name (str, e.g. 'RK4') or an rkarm.Method, "
+            f"got {type(name).__name__} {name!r:.60}"
+        )
+    if not name.strip():
+        raise UnknownMethodError("method: the name is empty; `rkarm methods` lists the available methods")
     return _by_any_name(name)
 
 

@@ -2,7 +2,7 @@
 //! or from arrays, validated, and with its order *computed* over rooted trees.
 
 use crate::error::{CoreError, Result};
-use crate::number::{abs, is_decimal, parse_exact};
+use crate::number::{abs, f64_problem, is_decimal, parse_checked, parse_exact};
 use crate::order::exact::{Checker, ScaledTableau};
 use crate::trees::TreeSet;
 use num_rational::BigRational;
@@ -93,19 +93,122 @@ pub struct MethodSpec {
     pub defects: Vec<String>,
 }
 
+/// The largest method file rkarm reads (bytes): Verner 9(8) with its dense
+/// output is 41 kB, so this leaves room for any real tableau and keeps a
+/// stray multi-gigabyte file from being read whole.
+pub const MAX_FILE_BYTES: usize = 4 << 20;
+
+/// The deepest nesting of arrays and inline tables in a method file (a
+/// matrix needs 2); beyond it the TOML parser's recursion could exhaust the stack.
+pub const MAX_NESTING: usize = 32;
+
+/// Parse a method file's text as TOML, within [`MAX_FILE_BYTES`] and
+/// [`MAX_NESTING`]; a syntax error names its line and column.
+pub fn parse_table(text: &str, origin: &str) -> Result<Table> {
+    if text.len() > MAX_FILE_BYTES {
+        return Err(CoreError::file(
+            origin,
+            "(file)",
+            format!(
+                "the file has {} bytes, beyond rkarm's limit of {MAX_FILE_BYTES} for a method file; is it the right file?",
+                text.len()
+            ),
+        ));
+    }
+    if let Some(line) = too_deep(text, MAX_NESTING) {
+        return Err(CoreError::file(
+            origin,
+            "(syntax)",
+            format!("line {line}: arrays or inline tables nested more than {MAX_NESTING} deep; a method file needs 2 (a matrix)"),
+        ));
+    }
+    text.parse::<Table>().map_err(|e| CoreError::file(origin, "(syntax)", syntax_message(&e)))
+}
+
+/// "not valid TOML: line L, column C: what" from the parser's multi-line report.
+fn syntax_message(e: &toml::de::Error) -> String {
+    let full = e.to_string();
+    match full.lines().next().and_then(|l| l.strip_prefix("TOML parse error at ")) {
+        Some(at) => format!("not valid TOML at {}: {}", at.trim(), e.message().trim()),
+        None => format!("not valid TOML: {}", full.trim()),
+    }
+}
+
+/// The line where brackets or braces first nest deeper than `limit` outside
+/// strings and comments (a conservative scan, before the recursive parser runs).
+fn too_deep(text: &str, limit: usize) -> Option<usize> {
+    let bytes = text.as_bytes();
+    let (mut depth, mut line, mut i) = (0usize, 1usize, 0usize);
+    while i < bytes.len() {
+        match bytes[i] {
+            b'\n' => line += 1,
+            b'#' => {
+                while i < bytes.len() && bytes[i] != b'\n' {
+                    i += 1;
+                }
+                continue;
+            }
+            q @ (b'"' | b'\'') => {
+                let triple = bytes[i..].starts_with(if q == b'"' { b"\"\"\"" } else { b"'''" });
+                i += if triple { 3 } else { 1 };
+                while i < bytes.len() {
+                    let closes = if triple { bytes[i..].starts_with(&[q, q, q]) } else { bytes[i] == q };
+                    if closes {
+                        i += if triple { 3 } else { 1 };
+                        break;
+                    }
+                    match bytes[i] {
+                        b'\\' if q == b'"' => i += 1,
+                        b'\n' if !triple => break,
+                        b'\n' => line += 1,
+                        _ => {}
+                    }
+                    i += 1;
+                }
+                continue;
+            }
+            b'[' | b'{' => {
+                depth += 1;
+                if depth > limit {
+                    return Some(line);
+                }
+            }
+            b']' | b'}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        i += 1;
+    }
+    None
+}
+
 /// The highest claimed order whose conditions (and the next order's) are checked.
 pub const MAX_CHECKED_ORDER: usize = 14;
 
-const KEYS: &[&str] =
-    &["name", "aliases", "title", "stages", "claimed_order", "source", "tolerance", "c", "b", "A", "embedded", "dense"];
+const KEYS: &[&str] = &[
+    "name",
+    "family",
+    "aliases",
+    "title",
+    "stages",
+    "claimed_order",
+    "source",
+    "tolerance",
+    "c",
+    "b",
+    "A",
+    "embedded",
+    "dense",
+];
 
 impl RawMethod {
     /// Read a method file's text. `origin` names the file in every error.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<RawMethod> {
-        let table: Table = text
-            .parse::<Table>()
-            .map_err(|e| CoreError::file(origin, "(syntax)", format!("not valid TOML: {}", e.to_string().trim())))?;
-        let f = Fields { table: &table, origin, prefix: "" };
+        RawMethod::from_table(&parse_table(text, origin)?, origin)
+    }
+
+    /// Read a method file already parsed as TOML (see [`parse_table`]).
+    pub fn from_table(table: &Table, origin: &str) -> Result<RawMethod> {
+        let f = Fields { table, origin, prefix: "" };
         f.no_unknown(KEYS)?;
         let embedded = match table.get("embedded") {
             None => vec![],
@@ -157,7 +260,14 @@ impl RawMethod {
     /// Check everything and compute the orders. In strict mode an
     /// inconsistency is an error; otherwise it is recorded in `defects`.
     pub fn build(self, strict: bool) -> Result<MethodSpec> {
-        Builder { raw: &self, defects: vec![], strict }.build()
+        self.build_cancellable(strict, &|| false)
+    }
+
+    /// [`RawMethod::build`], asking `cancel` (once per rooted tree) whether to
+    /// stop: the order computation of a high claimed order can take seconds.
+    /// A yes gives `CoreError::Interrupted` (its `t` is 0: no time is involved).
+    pub fn build_cancellable(self, strict: bool, cancel: &dyn Fn() -> bool) -> Result<MethodSpec> {
+        Builder { raw: &self, defects: vec![], strict, cancel }.build()
     }
 }
 
@@ -165,6 +275,7 @@ struct Builder<'a> {
     raw: &'a RawMethod,
     defects: Vec<String>,
     strict: bool,
+    cancel: &'a dyn Fn() -> bool,
 }
 
 impl Builder<'_> {
@@ -181,17 +292,26 @@ impl Builder<'_> {
         Ok(())
     }
 
+    /// An exact number (the tolerance, or a coefficient before its f64 check).
     fn number(&self, key: &str, text: &str) -> Result<BigRational> {
-        parse_exact(text).ok_or_else(|| {
-            self.err(key, format!("'{text}' is not a number; write an integer, a ratio \"p/q\" or a decimal"))
-        })
+        parse_checked(text).map_err(|why| self.err(key, why))
+    }
+
+    /// A coefficient the stepper will use as an f64: exact, and neither
+    /// overflowing to infinity nor a nonzero value rounding to 0.
+    fn coefficient(&self, key: &str, text: &str) -> Result<BigRational> {
+        let x = self.number(key, text)?;
+        match f64_problem(&x) {
+            Some(why) => Err(self.err(key, format!("'{}' {why}", short(text)))),
+            None => Ok(x),
+        }
     }
 
     fn vector(&self, key: &str, texts: &[String], len: usize) -> Result<Vec<BigRational>> {
         if texts.len() != len {
             return Err(self.err(key, format!("expected {len} entries (one per stage), found {}", texts.len())));
         }
-        texts.iter().enumerate().map(|(i, t)| self.number(&format!("{key}[{i}]"), t)).collect()
+        texts.iter().enumerate().map(|(i, t)| self.coefficient(&format!("{key}[{i}]"), t)).collect()
     }
 
     /// Rows of a strictly lower triangular matrix: row i holds i entries
@@ -209,7 +329,7 @@ impl Builder<'_> {
                 }
                 let mut full = vec![BigRational::zero(); width];
                 for (j, t) in row.iter().enumerate() {
-                    let x = self.number(&format!("{rk}[{j}]"), t)?;
+                    let x = self.coefficient(&format!("{rk}[{j}]"), t)?;
                     if j >= i && !x.is_zero() {
                         return Err(self.err(
                             &rk,
@@ -237,9 +357,16 @@ impl Builder<'_> {
         }
         let too_high = raw.embedded.iter().map(|e| e.0).chain([raw.claimed_order]).find(|&p| p > MAX_CHECKED_ORDER);
         if let Some(p) = too_high {
+            let key = if p == raw.claimed_order { "claimed_order" } else { "embedded.order" };
             return Err(self.err(
-                "claimed_order",
+                key,
                 format!("order {p} is beyond the highest order rkarm checks ({MAX_CHECKED_ORDER}: the trees of order {} already number 87811)", MAX_CHECKED_ORDER + 1),
+            ));
+        }
+        if let Some(d) = raw.dense.as_ref().filter(|d| d.claimed_order > MAX_CHECKED_ORDER) {
+            return Err(self.err(
+                "dense.order",
+                format!("order {} is beyond the highest order rkarm checks ({MAX_CHECKED_ORDER})", d.claimed_order),
             ));
         }
         let tolerance = match &raw.tolerance {
@@ -273,13 +400,13 @@ impl Builder<'_> {
             if !close(&row_sum, &c[i]) {
                 self.defect(
                     &format!("A[{i}]"),
-                    format!("row sum {} differs from c[{i}] = {}", crate::number::to_string(&row_sum), raw.c[i]),
+                    format!("row sum {} differs from c[{i}] = {}", brief(&row_sum), short(&raw.c[i])),
                 )?;
             }
         }
         let b_sum: BigRational = b.iter().sum();
         if !close(&b_sum, &BigRational::one()) {
-            self.defect("b", format!("weights sum to {}, not 1", crate::number::to_string(&b_sum)))?;
+            self.defect("b", format!("weights sum to {}, not 1", brief(&b_sum)))?;
         }
         let mut embedded_exact = Vec::new();
         for (k, (claimed, texts)) in raw.embedded.iter().enumerate() {
@@ -287,7 +414,7 @@ impl Builder<'_> {
             let bh = self.vector(&key, texts, s)?;
             let diff: BigRational = b.iter().zip(&bh).map(|(x, y)| x - y).sum();
             if !close(&diff, &BigRational::zero()) {
-                self.defect(&key, format!("sum(b - b_hat) = {}, not 0", crate::number::to_string(&diff)))?;
+                self.defect(&key, format!("sum(b - b_hat) = {}, not 0", brief(&diff)))?;
             }
             embedded_exact.push((*claimed, bh, texts.clone()));
         }
@@ -303,9 +430,10 @@ impl Builder<'_> {
             .chain(dense.as_ref().map(|d| d.claimed_order))
             .max()
             .unwrap();
-        let set = TreeSet::up_to(max_claim + 1);
+        let interrupted = || CoreError::Interrupted { t: 0.0 };
+        let set = TreeSet::up_to_cancellable(max_claim + 1, self.cancel).ok_or_else(interrupted)?;
         let scaled = ScaledTableau::new(&a);
-        let mut checker = Checker::new(&scaled, &set);
+        let mut checker = Checker::new(&scaled, &set).with_cancel(self.cancel);
         let order = checker.order(&b, &tol);
         let embedded = embedded_exact
             .into_iter()
@@ -316,6 +444,9 @@ impl Builder<'_> {
                 b_text: texts,
             })
             .collect();
+        if checker.cancelled() {
+            return Err(interrupted());
+        }
         // the dense output's order is computed on request (`MethodSpec::dense_order`):
         // its conditions cost more than the method's own, and the tests check every file
         if let Some(d) = dense.as_mut() {
@@ -385,7 +516,7 @@ impl Builder<'_> {
             p.push(
                 row.iter()
                     .enumerate()
-                    .map(|(j, t)| self.number(&format!("dense.P[{i}][{j}]"), t))
+                    .map(|(j, t)| self.coefficient(&format!("dense.P[{i}][{j}]"), t))
                     .collect::<Result<Vec<_>>>()?,
             );
         }
@@ -402,6 +533,26 @@ impl Builder<'_> {
         }
         let _ = c;
         Ok(Dense { claimed_order: d.claimed_order, order: 0, p, c_extra, a_extra, source: d.source.clone() })
+    }
+}
+
+/// An exact value for a message: "p/q" when short, else its f64 value
+/// (a sum of 40-digit decimals can have hundreds of digits).
+fn brief(x: &BigRational) -> String {
+    let exact = crate::number::to_string(x);
+    if exact.len() <= 40 {
+        exact
+    } else {
+        format!("{:e} (a ratio of {} digits)", crate::number::to_f64(x), exact.len())
+    }
+}
+
+/// The start of a long coefficient string, for messages.
+fn short(text: &str) -> String {
+    if text.chars().count() <= 40 {
+        text.to_string()
+    } else {
+        format!("{}...", text.chars().take(40).collect::<String>())
     }
 }
 
@@ -552,7 +703,7 @@ A = [[], ["1/2"], ["0", "1/2"], ["0", "0", "1"]]
         let e = RawMethod::from_toml_str(&bad, "f.toml").unwrap().build(true).unwrap_err();
         assert_eq!(
             e.to_string(),
-            "f.toml: key 'b[3]': 'x' is not a number; write an integer, a ratio \"p/q\" or a decimal"
+            "f.toml: key 'b[3]': 'x' is not a number; write an integer (\"3\"), a ratio (\"-35/144\") or a decimal (\"0.25\", \"1.5e-3\")"
         );
         let e = RawMethod::from_toml_str(&RK4.replace("stages = 4", "stage = 4"), "g.toml").unwrap_err();
         assert!(e.to_string().starts_with("g.toml: key 'stage': unknown key"), "{e}");

@@ -209,11 +209,35 @@ pub mod exact {
         set: &'a TreeSet,
         psi: Vec<Vec<BigInt>>,
         a_psi: Vec<Option<Vec<BigInt>>>,
+        /// Polled once per tree; `true` stops the computation (Ctrl-C in the binding).
+        cancel: Option<&'a dyn Fn() -> bool>,
+        cancelled: bool,
     }
 
     impl<'a> Checker<'a> {
         pub fn new(tab: &'a ScaledTableau, set: &'a TreeSet) -> Self {
-            Checker { tab, set, psi: vec![], a_psi: vec![] }
+            Checker { tab, set, psi: vec![], a_psi: vec![], cancel: None, cancelled: false }
+        }
+
+        /// The same checker, asking `cancel` before each tree whether to stop.
+        /// Once it says yes, [`Checker::order`] and the other loops return at
+        /// once with a meaningless value and [`Checker::cancelled`] is true.
+        pub fn with_cancel(mut self, cancel: &'a dyn Fn() -> bool) -> Self {
+            self.cancel = Some(cancel);
+            self
+        }
+
+        /// Whether the cancellation hook stopped a computation.
+        pub fn cancelled(&self) -> bool {
+            self.cancelled
+        }
+
+        /// Ask the hook (if any) whether to stop; remembers a yes.
+        pub fn should_stop(&mut self) -> bool {
+            if !self.cancelled {
+                self.cancelled = self.cancel.is_some_and(|f| f());
+            }
+            self.cancelled
         }
 
         /// Residual b . Phi(t) - 1/gamma(t) of tree `i`, exactly.
@@ -269,6 +293,9 @@ pub mod exact {
         pub fn order_limiting(&mut self, b: &[BigRational], beta2: &BigRational, tol: &BigRational) -> usize {
             for p in 1..=self.set.max_order() {
                 for i in self.set.range(p) {
+                    if self.should_stop() {
+                        return p - 1;
+                    }
                     let (num, den) = self.scaled_residual_full(b, Some(beta2), i, true);
                     let ok = if tol.is_zero() { num.is_zero() } else { num.abs() * tol.denom() <= tol.numer() * den };
                     if !ok {
@@ -288,6 +315,9 @@ pub mod exact {
                 (0..degree).map(|k| p.iter().map(|row| row[k].clone()).collect()).collect();
             for order in 1..=self.set.max_order() {
                 for i in self.set.range(order) {
+                    if self.should_stop() {
+                        return order - 1;
+                    }
                     for (k, w) in columns.iter().enumerate() {
                         let (num, den) = self.scaled_residual_to(w, i, k + 1 == order);
                         let ok =
@@ -315,7 +345,7 @@ pub mod exact {
         pub fn order(&mut self, b: &[BigRational], tol: &BigRational) -> usize {
             for p in 1..=self.set.max_order() {
                 for i in self.set.range(p) {
-                    if !self.satisfied(b, i, tol) {
+                    if self.should_stop() || !self.satisfied(b, i, tol) {
                         return p - 1;
                     }
                 }

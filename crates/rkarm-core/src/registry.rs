@@ -1,8 +1,8 @@
 //! The built-in methods: every `methods/*.toml` file, embedded at build time.
 
 use crate::error::{CoreError, Result};
-use crate::method::{MethodSpec, RawMethod};
-use crate::special::files::{family_of, parse_limiting, parse_mean, LimitingSpec, MeanSpec};
+use crate::method::{parse_table, MethodSpec, RawMethod};
+use crate::special::files::{checked_family, parse_limiting, parse_mean, LimitingSpec, MeanSpec};
 use std::sync::OnceLock;
 
 include!(concat!(env!("OUT_DIR"), "/builtin_methods.rs"));
@@ -45,13 +45,11 @@ static REGISTRY: OnceLock<std::result::Result<Registry, CoreError>> = OnceLock::
 /// Parse one method file of any family.
 fn load_into(reg: &mut Registry, file: &str, text: &str) -> Result<()> {
     let origin = format!("methods/{file}");
-    let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-        CoreError::file(&origin, "(syntax)", format!("not valid TOML: {}", e.to_string().trim()))
-    })?;
-    match family_of(&table) {
+    let table = parse_table(text, &origin)?;
+    match checked_family(&table, &origin)? {
         "nonlinear-mean" => reg.means.push(parse_mean(&table, &origin)?),
         "limiting" => reg.limiting.push(parse_limiting(&table, &origin)?),
-        _ => reg.tableaux.push(RawMethod::from_toml_str(text, &origin)?.build(true)?),
+        _ => reg.tableaux.push(RawMethod::from_table(&table, &origin)?.build(true)?),
     }
     Ok(())
 }

@@ -34,20 +34,29 @@ pub struct TreeSet {
 impl TreeSet {
     /// Every rooted tree with at most `max_order` nodes.
     pub fn up_to(max_order: usize) -> TreeSet {
+        TreeSet::up_to_cancellable(max_order, &|| false).expect("never cancelled")
+    }
+
+    /// The same, asking `cancel` now and then (per tree u grafted onto) whether
+    /// to stop; `None` if it said yes. Order 15 alone has 87811 trees.
+    pub fn up_to_cancellable(max_order: usize, cancel: &dyn Fn() -> bool) -> Option<TreeSet> {
         let mut set = TreeSet {
             trees: vec![Tree { order: 1, children: vec![], split: None, gamma: 1, sigma: 1 }],
             starts: vec![0, 0, 1],
         };
         for n in 2..=max_order {
-            set.add_order(n);
+            set.add_order(n, cancel)?;
         }
         set.starts.truncate(max_order.max(1) + 2);
-        set
+        Some(set)
     }
 
-    fn add_order(&mut self, n: usize) {
+    fn add_order(&mut self, n: usize, cancel: &dyn Fn() -> bool) -> Option<()> {
         let mut new = Vec::new();
         for k in 1..n {
+            if cancel() {
+                return None;
+            }
             for ui in self.range(k) {
                 let u = &self.trees[ui];
                 let min_v = u.children.last().copied().unwrap_or(0);
@@ -65,6 +74,7 @@ impl TreeSet {
         }
         self.trees.extend(new);
         self.starts.push(self.trees.len());
+        Some(())
     }
 
     fn symmetry(&self, children: &[usize]) -> u128 {

@@ -1,10 +1,10 @@
 //! Order conditions for Python: rooted trees and the residual of every tree,
 //! exactly (integer-scaled big rationals) or in floating point.
 
-use crate::errors::{guarded, rkarm_error};
+use crate::errors::{guarded, rkarm_error, SignalPoll};
 use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
-use rkarm_core::number::{parse_exact, to_string};
+use rkarm_core::number::{parse_checked, to_string};
 use rkarm_core::order::exact::{Checker, ScaledTableau};
 use rkarm_core::order::residuals;
 use rkarm_core::trees::TreeSet;
@@ -32,13 +32,22 @@ fn check_order(py: Python<'_>, max_order: usize) -> PyResult<()> {
 pub fn rooted_trees(py: Python<'_>, max_order: usize) -> PyResult<Vec<(usize, Vec<usize>, u128, u128, String)>> {
     check_order(py, max_order)?;
     guarded(py, || {
-        let set = TreeSet::up_to(max_order);
-        Ok((0..set.trees.len())
-            .map(|i| {
-                let t = &set.trees[i];
-                (t.order, t.children.clone(), t.sigma, t.gamma, set.name(i))
-            })
-            .collect())
+        let set = tree_set(py, max_order)?;
+        let poll = SignalPoll::new();
+        let trees = py.detach(|| {
+            let mut out = Vec::with_capacity(set.trees.len());
+            for (i, t) in set.trees.iter().enumerate() {
+                if i % 1024 == 0 && poll.stop() {
+                    break;
+                }
+                out.push((t.order, t.children.clone(), t.sigma, t.gamma, set.name(i)));
+            }
+            out
+        });
+        match poll.take_error(py, "generating the rooted trees") {
+            Some(e) => Err(e),
+            None => Ok(trees),
+        }
     })
 }
 
@@ -57,7 +66,17 @@ fn parse_matrix(py: Python<'_>, a: &[Vec<String>], s: usize) -> PyResult<Vec<Vec
 }
 
 fn parse_number(py: Python<'_>, x: &str) -> PyResult<BigRational> {
-    parse_exact(x).ok_or_else(|| rkarm_error(py, "InvalidArgumentError", format!("'{x}' is not an exact number")))
+    parse_checked(x).map_err(|why| rkarm_error(py, "InvalidArgumentError", format!("coefficient: {why}")))
+}
+
+/// The trees up to `max_order`, generated without the GIL; Ctrl-C stops it.
+fn tree_set(py: Python<'_>, max_order: usize) -> PyResult<TreeSet> {
+    let poll = SignalPoll::new();
+    let set = py.detach(|| TreeSet::up_to_cancellable(max_order, &|| poll.stop()));
+    match poll.take_error(py, "generating the rooted trees") {
+        Some(e) => Err(e),
+        None => Ok(set.expect("not cancelled without an error")),
+    }
 }
 
 /// Exact residuals b . Phi(t) - 1/gamma(t) ("p/q") of every tree up to
@@ -69,12 +88,25 @@ pub fn exact_residuals(py: Python<'_>, a: Vec<Vec<String>>, b: Vec<String>, max_
     let a = parse_matrix(py, &a, s)?;
     let b: Vec<BigRational> = b.iter().map(|x| parse_number(py, x)).collect::<PyResult<_>>()?;
     guarded(py, || {
-        Ok(py.detach(|| {
-            let set = TreeSet::up_to(max_order);
+        let set = tree_set(py, max_order)?;
+        let poll = SignalPoll::new();
+        let residuals: Vec<String> = py.detach(|| {
             let scaled = ScaledTableau::new(&a);
-            let mut checker = Checker::new(&scaled, &set);
-            (0..set.trees.len()).map(|i| to_string(&checker.residual(&b, i))).collect()
-        }))
+            let cancel = || poll.stop();
+            let mut checker = Checker::new(&scaled, &set).with_cancel(&cancel);
+            let mut out = Vec::with_capacity(set.trees.len());
+            for i in 0..set.trees.len() {
+                if checker.should_stop() {
+                    break;
+                }
+                out.push(to_string(&checker.residual(&b, i)));
+            }
+            out
+        });
+        match poll.take_error(py, "the order conditions") {
+            Some(e) => Err(e),
+            None => Ok(residuals),
+        }
     })
 }
 
@@ -94,11 +126,17 @@ pub fn exact_order(
     let b: Vec<BigRational> = b.iter().map(|x| parse_number(py, x)).collect::<PyResult<_>>()?;
     let tol = parse_number(py, tol)?;
     guarded(py, || {
-        Ok(py.detach(|| {
-            let set = TreeSet::up_to(max_order);
+        let set = tree_set(py, max_order)?;
+        let poll = SignalPoll::new();
+        let order = py.detach(|| {
             let scaled = ScaledTableau::new(&a);
-            Checker::new(&scaled, &set).order(&b, &tol)
-        }))
+            let cancel = || poll.stop();
+            Checker::new(&scaled, &set).with_cancel(&cancel).order(&b, &tol)
+        });
+        match poll.take_error(py, "the order computation") {
+            Some(e) => Err(e),
+            None => Ok(order),
+        }
     })
 }
 
@@ -117,6 +155,6 @@ pub fn float_residuals<'py>(
     }
     let a_rows: Vec<Vec<f64>> = a.as_array().rows().into_iter().map(|r| r.to_vec()).collect();
     let b = b.as_array().to_vec();
-    let set = TreeSet::up_to(max_order);
+    let set = tree_set(py, max_order)?;
     Ok(PyArray1::from_vec(py, residuals(&set, &a_rows, &b)))
 }

@@ -53,3 +53,56 @@ pub fn guarded<T>(py: Python<'_>, f: impl FnOnce() -> PyResult<T>) -> PyResult<T
         }
     }
 }
+
+/// A cancellation hook for long computations of the core run without the GIL
+/// (the exact order conditions): every `EVERY` it re-acquires the GIL and
+/// runs Python's signal handlers, and keeps the error they raise (Ctrl-C:
+/// KeyboardInterrupt) so that the caller can re-raise it as `Interrupted`.
+pub struct SignalPoll {
+    last: std::sync::Mutex<std::time::Instant>,
+    error: std::sync::Mutex<Option<PyErr>>,
+}
+
+impl SignalPoll {
+    const EVERY: std::time::Duration = std::time::Duration::from_millis(20);
+
+    pub fn new() -> Self {
+        SignalPoll { last: std::sync::Mutex::new(std::time::Instant::now()), error: std::sync::Mutex::new(None) }
+    }
+
+    /// `true`: stop (a signal handler raised).
+    pub fn stop(&self) -> bool {
+        let mut error = self.error.lock().unwrap_or_else(|e| e.into_inner());
+        if error.is_some() {
+            return true;
+        }
+        let mut last = self.last.lock().unwrap_or_else(|e| e.into_inner());
+        if last.elapsed() < Self::EVERY {
+            return false;
+        }
+        *last = std::time::Instant::now();
+        if let Err(e) = Python::attach(|py| py.check_signals()) {
+            *error = Some(e);
+            return true;
+        }
+        false
+    }
+
+    /// The error a signal handler raised, as Python should see it: a Ctrl-C
+    /// becomes `rkarm.errors.Interrupted` (nothing partial to keep: `partial` is None).
+    pub fn take_error(&self, py: Python<'_>, what: &str) -> Option<PyErr> {
+        let e = self.error.lock().unwrap_or_else(|e| e.into_inner()).take()?;
+        if e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
+            return Some(
+                interrupted_error(py, format!("{what}: interrupted (Ctrl-C)"), py.None().into_bound(py)).unwrap_or(e),
+            );
+        }
+        Some(e)
+    }
+}
+
+impl Default for SignalPoll {
+    fn default() -> Self {
+        Self::new()
+    }
+}

@@ -1,13 +1,13 @@
 //! Methods for Python: the registry, method files and arrays, as `CoreMethod`.
 
-use crate::errors::{guarded, to_py};
+use crate::errors::{guarded, to_py, SignalPoll};
 use pyo3::prelude::*;
 use rkarm_core::kernel::Scheme;
-use rkarm_core::method::{MethodSpec, RawMethod};
+use rkarm_core::method::{parse_table, MethodSpec, RawMethod};
 use rkarm_core::number;
 use rkarm_core::registry;
 use rkarm_core::registry::AnyMethod;
-use rkarm_core::special::files::{family_of, parse_limiting, parse_mean, LimitingSpec, MeanSpec};
+use rkarm_core::special::files::{checked_family, parse_limiting, parse_mean, LimitingSpec, MeanSpec};
 use rkarm_core::tableau::Tableau;
 use rkarm_core::BigRational;
 use rkarm_core::CoreError;
@@ -277,14 +277,13 @@ pub fn builtin_method(py: Python<'_>, name: &str) -> PyResult<CoreMethod> {
 }
 
 /// Parse and check a method file's text; `origin` names it in errors.
+/// Ctrl-C during the order computation raises `rkarm.errors.Interrupted`.
 #[pyfunction]
 #[pyo3(signature = (text, origin, strict = true))]
 pub fn method_from_toml(py: Python<'_>, text: &str, origin: &str, strict: bool) -> PyResult<CoreMethod> {
     guarded(py, || {
-        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-            to_py(py, CoreError::file(origin, "(syntax)", format!("not valid TOML: {}", e.to_string().trim())))
-        })?;
-        match family_of(&table) {
+        let table = parse_table(text, origin).map_err(|e| to_py(py, e))?;
+        match checked_family(&table, origin).map_err(|e| to_py(py, e))? {
             "nonlinear-mean" => {
                 let spec = parse_mean(&table, origin).map_err(|e| to_py(py, e))?;
                 Ok(CoreMethod::from_any(AnyMethod::Mean(&spec)))
@@ -294,12 +293,22 @@ pub fn method_from_toml(py: Python<'_>, text: &str, origin: &str, strict: bool) 
                 Ok(CoreMethod::from_any(AnyMethod::Limiting(&spec)))
             }
             _ => {
-                let raw = RawMethod::from_toml_str(text, origin).map_err(|e| to_py(py, e))?;
-                let spec = py.detach(|| raw.build(strict)).map_err(|e| to_py(py, e))?;
-                Ok(CoreMethod::new(spec))
+                let raw = RawMethod::from_table(&table, origin).map_err(|e| to_py(py, e))?;
+                build_interruptible(py, raw, strict)
             }
         }
     })
+}
+
+/// Build a method without the GIL, polling Ctrl-C once per rooted tree.
+fn build_interruptible(py: Python<'_>, raw: RawMethod, strict: bool) -> PyResult<CoreMethod> {
+    let origin = raw.origin.clone();
+    let poll = SignalPoll::new();
+    let built = py.detach(|| raw.build_cancellable(strict, &|| poll.stop()));
+    if let Some(e) = poll.take_error(py, &format!("{origin}: the order computation")) {
+        return Err(e);
+    }
+    Ok(CoreMethod::new(built.map_err(|e| to_py(py, e))?))
 }
 
 /// Build a method from coefficient strings (rows of A may be full or lower).
@@ -311,7 +320,7 @@ pub fn method_from_parts(
     name: String,
     a: Vec<Vec<String>>,
     b: Vec<String>,
-    c: Vec<String>,
+    c: Option<Vec<String>>,
     claimed_order: usize,
     aliases: Vec<String>,
     title: String,
@@ -321,6 +330,10 @@ pub fn method_from_parts(
     strict: bool,
 ) -> PyResult<CoreMethod> {
     guarded(py, || {
+        let c = match c {
+            Some(c) => c,
+            None => row_sums(&a).map_err(|e| to_py(py, e))?,
+        };
         let raw = RawMethod {
             origin: "<arrays>".to_string(),
             name,
@@ -336,7 +349,21 @@ pub fn method_from_parts(
             embedded,
             dense: None,
         };
-        let spec = py.detach(|| raw.build(strict)).map_err(|e| to_py(py, e))?;
-        Ok(CoreMethod::new(spec))
+        build_interruptible(py, raw, strict)
     })
+}
+
+/// c as the row sums of A (the default of `Method.from_arrays`), exactly.
+fn row_sums(a: &[Vec<String>]) -> Result<Vec<String>, CoreError> {
+    a.iter()
+        .enumerate()
+        .map(|(i, row)| {
+            let mut sum = BigRational::from_integer(0.into());
+            for (j, t) in row.iter().enumerate() {
+                sum += number::parse_checked(t)
+                    .map_err(|why| CoreError::file("<arrays>", &format!("A[{i}][{j}]"), why))?;
+            }
+            Ok(number::to_string(&sum))
+        })
+        .collect()
 }

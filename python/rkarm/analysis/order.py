@@ -24,6 +24,7 @@ Examples
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Literal
@@ -33,7 +34,8 @@ import numpy as np
 from .. import _core
 from ..errors import InvalidArgumentError
 from ..methods import Method
-from .trees import RootedTree, rooted_trees
+from ..methods import method as lookup
+from .trees import MAX_TREE_ORDER, RootedTree, checked_order, rooted_trees
 
 __all__ = ["OrderCondition", "error_coefficients", "error_constant", "order", "order_conditions"]
 
@@ -61,12 +63,28 @@ def _full_a(method: Method) -> list[list[str]]:
     return [[_text(x) for x in row] for row in method.A]
 
 
-def _weights(method: Method, embedded: int | None) -> tuple[Fraction, ...]:
+def _method(m: object) -> Method:
+    """A Method, or a built-in one by name; anything else is an InvalidArgumentError."""
+    if isinstance(m, Method):
+        return m
+    return lookup(m)  # type: ignore[arg-type]  # lookup raises rkarm errors for non-strings
+
+
+def _embedded_index(method: Method, embedded: object) -> int | None:
     if embedded is None:
-        return method.b
-    if not 0 <= embedded < len(method.embedded):
-        raise InvalidArgumentError(f"embedded: {method.name} has {len(method.embedded)} embedded weight vectors")
-    return method.embedded[embedded].b
+        return None
+    n = len(method.embedded)
+    if isinstance(embedded, bool) or not isinstance(embedded, numbers.Integral) or not 0 <= int(embedded) < n:
+        which = f"an index 0..{n - 1}" if n else "None (it has none)"
+        raise InvalidArgumentError(
+            f"embedded: {method.name} has {n} embedded weight vectors; give {which}, got {embedded!r:.40}"
+        )
+    return int(embedded)
+
+
+def _weights(method: Method, embedded: int | None) -> tuple[Fraction, ...]:
+    k = _embedded_index(method, embedded)
+    return method.b if k is None else method.embedded[k].b
 
 
 def order_conditions(
@@ -75,8 +93,9 @@ def order_conditions(
     """The residual of every tree up to ``max_order`` (default: the method's
     order + 1), exactly (``Fraction``) or in floating point (``exact=False``,
     much faster, residuals as Fractions of the float values)."""
+    method = _method(method)
     b = _weights(method, embedded)
-    top = (method.order + 1) if max_order is None else int(max_order)
+    top = min(method.order + 1, MAX_TREE_ORDER) if max_order is None else checked_order(max_order)
     trees = rooted_trees(top)
     tol = method.tolerance or Fraction(0)
     if exact:
@@ -92,7 +111,9 @@ def order_conditions(
 def order(method: Method, *, embedded: int | None = None, max_order: int = 14) -> int:
     """The order computed from the order conditions (exact, within the method
     file's tolerance for decimal coefficients)."""
+    method = _method(method)
     b = _weights(method, embedded)
+    max_order = checked_order(max_order)
     tol = method.tolerance or Fraction(0)
     return int(_core.exact_order(_full_a(method), [_text(x) for x in b], max_order, _text(tol)))
 
@@ -106,8 +127,12 @@ def error_coefficients(
 ) -> list[Fraction]:
     """Error coefficients of the trees of order ``tree_order`` (default: the
     principal ones, order p + 1), in the given normalisation (module docstring)."""
-    p = method.order if embedded is None else method.embedded[embedded].order
-    q = (p + 1) if tree_order is None else int(tree_order)
+    if normalisation not in ("nodepy", "hairer"):
+        raise InvalidArgumentError(f"normalisation: '{normalisation}' is not 'nodepy' or 'hairer'")
+    method = _method(method)
+    k = _embedded_index(method, embedded)
+    p = method.order if k is None else method.embedded[k].order
+    q = min(p + 1, MAX_TREE_ORDER) if tree_order is None else checked_order(tree_order, "tree_order")
     conds = [c for c in order_conditions(method, q, embedded=embedded) if c.tree.order == q]
     if normalisation == "nodepy":
         return [c.residual / c.tree.sigma for c in conds]

@@ -19,6 +19,8 @@ Examples
 
 from __future__ import annotations
 
+import math
+import numbers
 from collections.abc import Sequence
 from fractions import Fraction
 from itertools import pairwise
@@ -260,6 +262,8 @@ def stability_interval(m: Method | str, axis: Literal["real", "imag"] = "real") 
     |R(x)| exceeds 1. ``axis="imag"``: (-y, y), with y the first height where
     |R(iy)| exceeds 1 (0 if it does so at once, as for Euler).
     """
+    if axis not in ("real", "imag"):
+        raise InvalidArgumentError(f"axis: must be 'real' or 'imag', got {axis!r}")
     m = lookup(m)
     if m.family == "nonlinear-mean" and m.mean != "arithmetic":
         if axis != "real":
@@ -345,7 +349,13 @@ def plot_stability_regions(
     import matplotlib.pyplot as plt
     from matplotlib.lines import Line2D
 
+    if isinstance(methods, str | Method):
+        methods = [methods]
     ms = [lookup(m) for m in methods]
+    if isinstance(resolution, bool) or not isinstance(resolution, numbers.Integral) or not 2 <= resolution <= 10_000:
+        raise InvalidArgumentError(f"resolution: expected an integer between 2 and 10000, got {resolution!r:.40}")
+    if bounds is not None:
+        bounds = _checked_bounds(bounds)
     if not ms:
         raise InvalidArgumentError("methods: give at least one method")
     if ax is None:
@@ -375,6 +385,18 @@ def plot_stability_regions(
     ax.set_title("Regions of absolute stability |R(λh)| ≤ 1")
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.12), fontsize="small", frameon=False)
     return ax
+
+
+def _checked_bounds(bounds: Any) -> tuple[float, float, float, float]:
+    try:
+        xmin, xmax, ymin, ymax = (float(v) for v in bounds)
+    except (TypeError, ValueError):
+        raise InvalidArgumentError(
+            f"bounds: expected four numbers (xmin, xmax, ymin, ymax), got {bounds!r:.60}"
+        ) from None
+    if not all(math.isfinite(v) for v in (xmin, xmax, ymin, ymax)) or not (xmin < xmax and ymin < ymax):
+        raise InvalidArgumentError(f"bounds: need finite xmin < xmax and ymin < ymax, got {bounds!r:.60}")
+    return (xmin, xmax, ymin, ymax)
 
 
 def _enclosing_bounds(ms: list[Method], lo: float) -> tuple[float, float, float, float]:

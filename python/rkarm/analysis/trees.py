@@ -16,12 +16,14 @@ Examples
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 from functools import cache
 
 from .. import _core
+from ..errors import InvalidArgumentError
 
-__all__ = ["RootedTree", "rooted_trees"]
+__all__ = ["MAX_TREE_ORDER", "RootedTree", "checked_order", "rooted_trees"]
 
 
 @dataclass(frozen=True)
@@ -43,6 +45,22 @@ class RootedTree:
         return factorial(self.order) // (self.sigma * self.gamma)
 
 
+MAX_TREE_ORDER = 15
+"""The highest order for which rooted trees are generated (order 15 alone has 87 811)."""
+
+
+def checked_order(value: object, arg: str = "max_order") -> int:
+    """``value`` as a tree order 1..MAX_TREE_ORDER, or an InvalidArgumentError naming ``arg``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise InvalidArgumentError(
+            f"{arg}: expected an integer between 1 and {MAX_TREE_ORDER}, got {type(value).__name__} {value!r:.40}"
+        )
+    v = int(value)
+    if not 1 <= v <= MAX_TREE_ORDER:
+        raise InvalidArgumentError(f"{arg}: must be between 1 and {MAX_TREE_ORDER}, got {v}")
+    return v
+
+
 @cache
 def _all(max_order: int) -> tuple[RootedTree, ...]:
     return tuple(
@@ -56,5 +74,5 @@ def rooted_trees(max_order: int, *, exactly: bool = False) -> list[RootedTree]:
 
     The counts are OEIS A000081: 1, 1, 2, 4, 9, 20, 48, 115, 286, 719, ...
     """
-    trees = _all(int(max_order))
+    trees = _all(checked_order(max_order))
     return [t for t in trees if t.order == max_order] if exactly else list(trees)

@@ -4,7 +4,8 @@
 use super::limiting::LimitingScheme;
 use super::means::{Mean, MeanScheme};
 use crate::error::{CoreError, Result};
-use crate::number::{abs, is_decimal, parse_exact, to_f64};
+use crate::method::MAX_CHECKED_ORDER;
+use crate::number::{abs, f64_problem, is_decimal, parse_checked, to_f64};
 use crate::order::exact::{Checker, ScaledTableau};
 use crate::trees::TreeSet;
 use num_rational::BigRational;
@@ -91,7 +92,10 @@ impl Keys<'_> {
             Value::Float(_) => return Err(self.err(k, "write coefficients as strings (\"0.1\", \"1/10\")")),
             _ => return Err(self.err(k, "expected a number as a string")),
         };
-        let x = parse_exact(&text).ok_or_else(|| self.err(k, format!("'{text}' is not a number")))?;
+        let x = parse_checked(&text).map_err(|why| self.err(k, why))?;
+        if let Some(why) = f64_problem(&x) {
+            return Err(self.err(k, format!("'{text}' {why}")));
+        }
         Ok((x, text))
     }
     fn numbers(&self, k: &str) -> Result<Vec<(BigRational, String)>> {
@@ -114,6 +118,27 @@ impl Keys<'_> {
 /// The family a method file declares ("explicit" when it declares none).
 pub fn family_of(table: &Table) -> &str {
     table.get("family").and_then(Value::as_str).unwrap_or("explicit")
+}
+
+/// The families a method file may declare.
+pub const FAMILIES: &[&str] = &["explicit", "nonlinear-mean", "limiting"];
+
+/// The family a method file declares, or an error naming the key when it is
+/// not a string or not one of [`FAMILIES`].
+pub fn checked_family<'t>(table: &'t Table, origin: &str) -> Result<&'t str> {
+    match table.get("family") {
+        None => Ok("explicit"),
+        Some(Value::String(f)) if FAMILIES.contains(&f.as_str()) => Ok(f),
+        Some(Value::String(f)) => Err(CoreError::file(
+            origin,
+            "family",
+            format!(
+                "'{f}' is not a family rkarm knows; write one of {} (or leave the key out: explicit)",
+                FAMILIES.join(", ")
+            ),
+        )),
+        Some(_) => Err(CoreError::file(origin, "family", format!("expected a string, one of {}", FAMILIES.join(", ")))),
+    }
 }
 
 pub fn parse_mean(table: &Table, origin: &str) -> Result<MeanSpec> {
@@ -220,7 +245,7 @@ pub fn parse_limiting(table: &Table, origin: &str) -> Result<LimitingSpec> {
     }
     let beta2 = k.number("beta2", table.get("beta2").ok_or_else(|| k.err("beta2", "missing (it is required)"))?)?.0;
     let tolerance = match k.opt_str("tolerance")? {
-        Some(t) => Some(parse_exact(&t).ok_or_else(|| k.err("tolerance", "not a number"))?),
+        Some(t) => Some(parse_checked(&t).map_err(|why| k.err("tolerance", why))?),
         None => None,
     };
     let tol = tolerance.clone().unwrap_or_else(BigRational::zero);
@@ -232,6 +257,12 @@ pub fn parse_limiting(table: &Table, origin: &str) -> Result<LimitingSpec> {
         }
     }
     let claimed_order = k.int("claimed_order")?;
+    if claimed_order > MAX_CHECKED_ORDER {
+        return Err(k.err(
+            "claimed_order",
+            format!("order {claimed_order} is beyond the highest order rkarm checks ({MAX_CHECKED_ORDER})"),
+        ));
+    }
     let set = TreeSet::up_to(claimed_order + 1);
     let scaled = ScaledTableau::with_alpha(&a, &alpha);
     let order = Checker::new(&scaled, &set).order_limiting(&b, &beta2, &tol);

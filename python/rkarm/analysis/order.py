@@ -35,7 +35,7 @@ from .. import _core
 from ..errors import InvalidArgumentError
 from ..methods import Method
 from ..methods import method as lookup
-from .trees import MAX_TREE_ORDER, RootedTree, checked_order, rooted_trees
+from .trees import MAX_TREE_ORDER, RootedTree, checked_order, interruptible, rooted_trees
 
 __all__ = ["OrderCondition", "error_coefficients", "error_constant", "order", "order_conditions"]
 
@@ -87,6 +87,7 @@ def _weights(method: Method, embedded: int | None) -> tuple[Fraction, ...]:
     return method.b if k is None else method.embedded[k].b
 
 
+@interruptible("order_conditions")
 def order_conditions(
     method: Method, max_order: int | None = None, *, embedded: int | None = None, exact: bool = True
 ) -> list[OrderCondition]:
@@ -108,6 +109,7 @@ def order_conditions(
     return [OrderCondition(tree=t, residual=r, satisfied=abs(r) <= tol) for t, r in zip(trees, res, strict=True)]
 
 
+@interruptible("order")
 def order(method: Method, *, embedded: int | None = None, max_order: int = 14) -> int:
     """The order computed from the order conditions (exact, within the method
     file's tolerance for decimal coefficients)."""
@@ -118,6 +120,7 @@ def order(method: Method, *, embedded: int | None = None, max_order: int = 14) -
     return int(_core.exact_order(_full_a(method), [_text(x) for x in b], max_order, _text(tol)))
 
 
+@interruptible("error_coefficients")
 def error_coefficients(
     method: Method,
     tree_order: int | None = None,

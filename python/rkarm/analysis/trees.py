@@ -16,14 +16,17 @@ Examples
 
 from __future__ import annotations
 
+import functools
 import numbers
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
+from typing import Any, TypeVar
 
 from .. import _core
-from ..errors import InvalidArgumentError
+from ..errors import Interrupted, InvalidArgumentError
 
-__all__ = ["MAX_TREE_ORDER", "RootedTree", "checked_order", "rooted_trees"]
+__all__ = ["MAX_TREE_ORDER", "RootedTree", "checked_order", "interruptible", "rooted_trees"]
 
 
 @dataclass(frozen=True)
@@ -43,6 +46,27 @@ class RootedTree:
         from math import factorial
 
         return factorial(self.order) // (self.sigma * self.gamma)
+
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+def interruptible(what: str) -> Callable[[_F], _F]:
+    """Ctrl-C anywhere in the call (in the core or in Python) raises rkarm.errors.Interrupted naming `what`."""
+
+    def wrap(f: _F) -> _F:
+        @functools.wraps(f)
+        def inner(*args: Any, **kwargs: Any) -> Any:
+            try:
+                return f(*args, **kwargs)
+            except Interrupted:
+                raise
+            except KeyboardInterrupt:
+                raise Interrupted(f"{what}: interrupted (Ctrl-C)") from None
+
+        return inner  # type: ignore[return-value]
+
+    return wrap
 
 
 MAX_TREE_ORDER = 15
@@ -69,6 +93,7 @@ def _all(max_order: int) -> tuple[RootedTree, ...]:
     )
 
 
+@interruptible("rooted_trees")
 def rooted_trees(max_order: int, *, exactly: bool = False) -> list[RootedTree]:
     """All rooted trees with at most ``max_order`` nodes (or exactly that many).
 

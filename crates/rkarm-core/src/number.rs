@@ -2,7 +2,7 @@
 //! "0.25", "1.5e-3") become `BigRational` without passing through a float, and
 //! become the nearest `f64` for stepping.
 //!
-//! Limits (documented in docs/method-format.md and docs/reliability.md): a
+//! Limits (documented in docs/reliability.md, "Method files and coefficients"): a
 //! number has at most [`MAX_DIGITS`] digits (each side of a ratio counted
 //! apart) and an exponent of at most [`MAX_EXPONENT`] in size. They are far
 //! beyond any real tableau (Verner's have 40-digit decimals and ratios of

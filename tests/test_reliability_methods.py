@@ -299,13 +299,24 @@ def _interrupt_after(seconds: float) -> threading.Timer:
 
 @pytest.mark.skipif(threading.current_thread() is not threading.main_thread(), reason="signals need the main thread")
 def test_ctrl_c_stops_a_long_exact_order_computation() -> None:
-    m = rkarm.method("Vern9")  # every tree up to order 15 (130 000 trees) on 16 stages: many seconds
-    timer = _interrupt_after(0.3)
+    m = rkarm.method("Vern9")  # every tree up to order 13 (20 299 trees) on 16 stages: half a minute
+    analysis.rooted_trees(13)  # the trees first, so that the signal arrives in the core's residual loop
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    timer = _interrupt_after(0.5)
     try:
-        with pytest.raises(Interrupted, match="interrupted"):
-            analysis.order_conditions(m, 15)
+        with pytest.raises(Interrupted, match="the order conditions: interrupted"):
+            analysis.order_conditions(m, 13)
     finally:
         timer.cancel()
+        signal.signal(signal.SIGINT, previous)
+
+
+def test_residuals_of_many_digits_become_fractions() -> None:
+    from rkarm.analysis.order import _fraction
+
+    big = "-" + "7" * 9000 + "/" + "3" * 5000  # repdigits: 7 (10^9000 - 1) / 9 over 3 (10^5000 - 1) / 9
+    assert _fraction(big) == Fraction(-7 * (10**9000 - 1) // 9, 3 * (10**5000 - 1) // 9)
+    assert _fraction("5") == 5 and _fraction("-1/2") == Fraction(-1, 2)
 
 
 # ----------------------------------------------------------------------------------------------------

@@ -55,6 +55,23 @@ class OrderCondition:
         return self.residual + Fraction(1, self.tree.gamma)
 
 
+def _big_int(digits: str) -> int:
+    """int(digits) beyond Python's 4300-digit limit for str -> int (exact residuals of high orders
+    have 9000 digits), in chunks below it."""
+    sign, body = (-1, digits[1:]) if digits.startswith("-") else (1, digits)
+    value = 0
+    for k in range(0, len(body), 4000):
+        chunk = body[k : k + 4000]
+        value = value * 10 ** len(chunk) + int(chunk)
+    return sign * value
+
+
+def _fraction(text: str) -> Fraction:
+    """A "p/q" or "p" string from the core as a Fraction, however many digits it has."""
+    p, _, q = text.partition("/")
+    return Fraction(_big_int(p), _big_int(q) if q else 1)
+
+
 def _text(x: Fraction) -> str:
     return f"{x.numerator}/{x.denominator}"
 
@@ -100,7 +117,7 @@ def order_conditions(
     trees = rooted_trees(top)
     tol = method.tolerance or Fraction(0)
     if exact:
-        res = [Fraction(r) for r in _core.exact_residuals(_full_a(method), [_text(x) for x in b], top)]
+        res = [_fraction(r) for r in _core.exact_residuals(_full_a(method), [_text(x) for x in b], top)]
     else:
         A = np.array([[float(x) for x in row] for row in method.A])
         vals = _core.float_residuals(A, np.array([float(x) for x in b]), top)

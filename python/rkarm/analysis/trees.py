@@ -16,12 +16,17 @@ Examples
 
 from __future__ import annotations
 
+import functools
+import numbers
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
+from typing import Any, TypeVar
 
 from .. import _core
+from ..errors import Interrupted, InvalidArgumentError
 
-__all__ = ["RootedTree", "rooted_trees"]
+__all__ = ["MAX_TREE_ORDER", "RootedTree", "checked_order", "interruptible", "rooted_trees"]
 
 
 @dataclass(frozen=True)
@@ -43,6 +48,43 @@ class RootedTree:
         return factorial(self.order) // (self.sigma * self.gamma)
 
 
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+def interruptible(what: str) -> Callable[[_F], _F]:
+    """Ctrl-C anywhere in the call (in the core or in Python) raises rkarm.errors.Interrupted naming `what`."""
+
+    def wrap(f: _F) -> _F:
+        @functools.wraps(f)
+        def inner(*args: Any, **kwargs: Any) -> Any:
+            try:
+                return f(*args, **kwargs)
+            except Interrupted:
+                raise
+            except KeyboardInterrupt:
+                raise Interrupted(f"{what}: interrupted (Ctrl-C)") from None
+
+        return inner  # type: ignore[return-value]
+
+    return wrap
+
+
+MAX_TREE_ORDER = 15
+"""The highest order for which rooted trees are generated (order 15 alone has 87 811)."""
+
+
+def checked_order(value: object, arg: str = "max_order") -> int:
+    """``value`` as a tree order 1..MAX_TREE_ORDER, or an InvalidArgumentError naming ``arg``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise InvalidArgumentError(
+            f"{arg}: expected an integer between 1 and {MAX_TREE_ORDER}, got {type(value).__name__} {value!r:.40}"
+        )
+    v = int(value)
+    if not 1 <= v <= MAX_TREE_ORDER:
+        raise InvalidArgumentError(f"{arg}: must be between 1 and {MAX_TREE_ORDER}, got {v}")
+    return v
+
+
 @cache
 def _all(max_order: int) -> tuple[RootedTree, ...]:
     return tuple(
@@ -51,10 +93,11 @@ def _all(max_order: int) -> tuple[RootedTree, ...]:
     )
 
 
+@interruptible("rooted_trees")
 def rooted_trees(max_order: int, *, exactly: bool = False) -> list[RootedTree]:
     """All rooted trees with at most ``max_order`` nodes (or exactly that many).
 
     The counts are OEIS A000081: 1, 1, 2, 4, 9, 20, 48, 115, 286, 719, ...
     """
-    trees = _all(int(max_order))
+    trees = _all(checked_order(max_order))
     return [t for t in trees if t.order == max_order] if exactly else list(trees)

@@ -368,3 +368,29 @@ def test_builtin_ad_second_derivative_equals_the_jacobian_route() -> None:
     viajac = rkarm.solve_ivp(f, (0, 1), y0, method="LF7", h=0.01, jac=jac, dfdt=lambda t, y: np.zeros(2 * n))
     assert ad.extra["n_second_derivatives"] == viajac.extra["n_second_derivatives"] == 100
     np.testing.assert_allclose(viajac.y, ad.y, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("adaptive", [False, True])
+@pytest.mark.parametrize("route", ["jac", "jvp"])
+def test_njev_counts_the_calls_of_the_users_jacobian(adaptive: bool, route: str) -> None:
+    """njev (SciPy's field) is the number of calls of the user's jac or jvp, counted here by the callable
+    itself; 0 when y'' comes from difference quotients (no Jacobian is evaluated)."""
+    calls = {"n": 0}
+
+    def f(t: float, y: np.ndarray) -> np.ndarray:
+        return np.array([y[1], -np.sin(y[0])])
+
+    def jac(t: float, y: np.ndarray) -> np.ndarray:
+        calls["n"] += 1
+        return np.array([[0.0, 1.0], [-np.cos(y[0]), 0.0]])
+
+    def jvp(t: float, y: np.ndarray, v: np.ndarray) -> np.ndarray:
+        return jac(t, y) @ v
+
+    steps = {"rtol": 1e-8, "atol": 1e-10} if adaptive else {"h": 0.1}
+    routes = {"jac": {"jac": jac}, "jvp": {"jvp": jvp}}[route]
+    res = rkarm.solve_ivp(f, (0, 2), [1.0, 0.0], method="LF5", dfdt=lambda t, y: np.zeros(2), **routes, **steps)
+    assert res.success and calls["n"] > 0
+    assert res.njev == calls["n"]
+    fd = rkarm.solve_ivp(f, (0, 2), [1.0, 0.0], method="LF5", second_derivative="central", **steps)
+    assert fd.njev == 0

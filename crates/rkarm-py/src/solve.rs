@@ -217,7 +217,9 @@ pub fn solve_fixed<'py>(
         let mut keep_going = || py.check_signals().is_ok();
         let sol = integrate_fixed(&tab, &mut sys, (t0, t1), &y0, &opts, &mut keep_going).map_err(|e| to_py(py, e))?;
         let pending = pending_error(py, &sol, sys.error.take()).or_else(|| late_signal(py));
-        finish(py, sol.status, result_dict(py, &sol, sol.nsteps, false)?, pending, &sol)
+        let d = result_dict(py, &sol, sol.nsteps, false)?;
+        d.set_item(intern!(py, "njev"), sys.jacobian_calls)?;
+        finish(py, sol.status, d, pending, &sol)
     })
 }
 
@@ -516,6 +518,7 @@ pub fn solve_adaptive<'py>(
         // with no Python event functions the events (if any) are native ones
         let use_native = k == 0;
         let mut native = native;
+        let mut njev = 0;
         let (result, fun_error) = match builtin {
             Some(mut sys) if use_native => {
                 // the whole run in Rust, the GIL released
@@ -540,6 +543,7 @@ pub fn solve_adaptive<'py>(
                 } else {
                     integrate_adaptive(&tab, &mut sys, (t0, t1), &y0, &opts, &mut ev, &mut keep_going)
                 };
+                njev = sys.jacobian_calls;
                 (r, sys.error.take())
             }
         };
@@ -549,6 +553,7 @@ pub fn solve_adaptive<'py>(
             Err(e) => return Err(fun_error.unwrap_or_else(|| to_py(py, e))),
         };
         let d = adaptive_dict(py, &out, t0, has_events)?;
+        d.set_item(intern!(py, "njev"), njev)?;
         let pending = pending_error(py, &out.sol, fun_error).or_else(|| late_signal(py));
         finish(py, out.sol.status, d, pending, &out.sol)
     })

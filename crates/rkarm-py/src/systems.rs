@@ -146,6 +146,8 @@ pub struct PyCallable<'py> {
     pub args: Bound<'py, PyTuple>,
     pub n: usize,
     pub calls: u64,
+    /// Calls of the user's jac or jvp (SciPy's njev).
+    pub jacobian_calls: u64,
     pub error: Option<PyErr>,
     /// numpy.asarray, looked up once (the slow path for non-array returns).
     asarray: Option<Bound<'py, PyAny>>,
@@ -171,6 +173,7 @@ impl<'py> PyCallable<'py> {
             args: args.unwrap_or_else(|| PyTuple::empty(py)),
             n,
             calls: 0,
+            jacobian_calls: 0,
             error: None,
             asarray: None,
             y_buf: None,
@@ -184,8 +187,10 @@ impl<'py> PyCallable<'py> {
         let py = self.py;
         let y_arr = PyArray1::from_slice(py, y);
         let jf: Bound<'py, PyAny> = if let Some(jvp) = &self.derivatives.jvp {
+            self.jacobian_calls += 1;
             jvp.call1((t, y_arr.clone(), PyArray1::from_slice(py, f)))?
         } else if let Some(jac) = &self.derivatives.jac {
+            self.jacobian_calls += 1;
             let j = jac.call1((t, y_arr.clone()))?;
             let np = py.import("numpy")?;
             np.call_method1("dot", (np.call_method1("asarray", (j, "float64"))?, PyArray1::from_slice(py, f)))?

@@ -394,3 +394,50 @@ def test_njev_counts_the_calls_of_the_users_jacobian(adaptive: bool, route: str)
     assert res.njev == calls["n"]
     fd = rkarm.solve_ivp(f, (0, 2), [1.0, 0.0], method="LF5", second_derivative="central", **steps)
     assert fd.njev == 0
+
+
+@pytest.mark.parametrize("path", sorted((REPO / "methods" / "limiting").glob("*.toml")), ids=lambda p: p.stem)
+def test_analysis_of_a_limiting_formula_includes_its_second_derivative(path) -> None:
+    """rkarm.analysis takes a limiting formula's alpha and beta2: every residual up to order p + 1 equals
+    the independent Fraction recursion of tests/reference/butcher_trees.py (the file read with tomllib),
+    and analysis.order equals the method's computed and claimed order (it was 1: the y'' part ignored)."""
+    import tomllib
+
+    from reference import butcher_trees as ref
+    from rkarm import analysis
+
+    data = tomllib.loads(path.read_text())
+    m_stages = len(data["b"])
+    A = [[Fraction(0)] * m_stages for _ in range(m_stages)]
+    for i, row in enumerate(data["A"]):
+        for j, x in enumerate(row[:i]):
+            A[i][j] = Fraction(x)
+    alpha = [Fraction(x) for x in data["alpha"]]
+    b = [Fraction(x) for x in data["b"]]
+    beta2 = Fraction(data["beta2"])
+    m = rkarm.method(data["name"])
+    assert analysis.order(m) == m.order == data["claimed_order"]
+    conds = analysis.order_conditions(m)
+    trees = [c.tree for c in conds]
+
+    def nested(k: int) -> tuple:
+        return tuple(sorted(nested(c) for c in trees[k].children))
+
+    for c in conds:
+        assert c.residual == ref.limiting_residual(nested(c.tree.index), A, alpha, b, beta2), c.tree.name
+    p = m.order
+    assert all(c.satisfied for c in conds if c.tree.order <= p)
+    assert not all(c.satisfied for c in conds if c.tree.order == p + 1)
+
+
+def test_analysis_refuses_tree_residuals_of_a_nonlinear_mean() -> None:
+    """A nonlinear mean has no tableau residuals: order() reports Method.order, the per-tree functions say why."""
+    from rkarm import analysis
+    from rkarm.errors import NotSupportedError
+
+    m = rkarm.method("RKCeM")
+    assert analysis.order(m) == m.order == 2
+    with pytest.raises(NotSupportedError, match="nonlinear-mean"):
+        analysis.order_conditions(m)
+    with pytest.raises(NotSupportedError, match="nonlinear-mean"):
+        analysis.error_coefficients(m)

@@ -79,19 +79,71 @@ fn tree_set(py: Python<'_>, max_order: usize) -> PyResult<TreeSet> {
     }
 }
 
+/// The second-derivative part of a limiting formula: the column alpha (one
+/// entry per f-stage) and the update's weight beta2 of h^2 y''.
+struct SecondDerivativePart {
+    alpha: Vec<BigRational>,
+    beta2: BigRational,
+}
+
+fn second_derivative_part(
+    py: Python<'_>,
+    s: usize,
+    alpha: Option<Vec<String>>,
+    beta2: Option<String>,
+) -> PyResult<Option<SecondDerivativePart>> {
+    match (alpha, beta2) {
+        (None, None) => Ok(None),
+        (Some(alpha), Some(beta2)) => {
+            if alpha.len() != s {
+                return Err(rkarm_error(
+                    py,
+                    "InvalidArgumentError",
+                    format!("alpha has {} entries; b has {s}: give one per f-stage", alpha.len()),
+                ));
+            }
+            let alpha = alpha.iter().map(|x| parse_number(py, x)).collect::<PyResult<_>>()?;
+            Ok(Some(SecondDerivativePart { alpha, beta2: parse_number(py, &beta2)? }))
+        }
+        _ => Err(rkarm_error(
+            py,
+            "InvalidArgumentError",
+            "alpha and beta2 (a limiting formula's y'' weights) come together: give both or neither".to_string(),
+        )),
+    }
+}
+
+fn scaled_tableau(a: &[Vec<BigRational>], second: &Option<SecondDerivativePart>) -> ScaledTableau {
+    match second {
+        Some(part) => ScaledTableau::with_alpha(a, &part.alpha),
+        None => ScaledTableau::new(a),
+    }
+}
+
 /// Exact residuals b . Phi(t) - 1/gamma(t) ("p/q") of every tree up to
-/// `max_order`, for the full matrix `a` (zero on and above the diagonal).
+/// `max_order`, for the full matrix `a` (zero on and above the diagonal);
+/// with `alpha` and `beta2`, those of a limiting formula (stage i gets
+/// h^2 alpha_i y'', the update h^2 beta2 y'').
 #[pyfunction]
-pub fn exact_residuals(py: Python<'_>, a: Vec<Vec<String>>, b: Vec<String>, max_order: usize) -> PyResult<Vec<String>> {
+#[pyo3(signature = (a, b, max_order, alpha = None, beta2 = None))]
+pub fn exact_residuals(
+    py: Python<'_>,
+    a: Vec<Vec<String>>,
+    b: Vec<String>,
+    max_order: usize,
+    alpha: Option<Vec<String>>,
+    beta2: Option<String>,
+) -> PyResult<Vec<String>> {
     check_order(py, max_order)?;
     let s = b.len();
     let a = parse_matrix(py, &a, s)?;
     let b: Vec<BigRational> = b.iter().map(|x| parse_number(py, x)).collect::<PyResult<_>>()?;
+    let second = second_derivative_part(py, s, alpha, beta2)?;
     guarded(py, || {
         let set = tree_set(py, max_order)?;
         let poll = SignalPoll::new();
         let residuals: Vec<String> = py.detach(|| {
-            let scaled = ScaledTableau::new(&a);
+            let scaled = scaled_tableau(&a, &second);
             let cancel = || poll.stop();
             let mut checker = Checker::new(&scaled, &set).with_cancel(&cancel);
             let mut out = Vec::with_capacity(set.trees.len());
@@ -99,7 +151,11 @@ pub fn exact_residuals(py: Python<'_>, a: Vec<Vec<String>>, b: Vec<String>, max_
                 if checker.should_stop() {
                     break;
                 }
-                out.push(to_string(&checker.residual(&b, i)));
+                let r = match &second {
+                    Some(part) => checker.residual_limiting(&b, &part.beta2, i),
+                    None => checker.residual(&b, i),
+                };
+                out.push(to_string(&r));
             }
             out
         });
@@ -111,27 +167,36 @@ pub fn exact_residuals(py: Python<'_>, a: Vec<Vec<String>>, b: Vec<String>, max_
 }
 
 /// The exact order of (A, b) within `tol` ("0" for equality): the largest
-/// p <= max_order with every condition of order <= p satisfied.
+/// p <= max_order with every condition of order <= p satisfied; with `alpha`
+/// and `beta2`, of a limiting formula.
 #[pyfunction]
+#[pyo3(signature = (a, b, max_order, tol, alpha = None, beta2 = None))]
 pub fn exact_order(
     py: Python<'_>,
     a: Vec<Vec<String>>,
     b: Vec<String>,
     max_order: usize,
     tol: &str,
+    alpha: Option<Vec<String>>,
+    beta2: Option<String>,
 ) -> PyResult<usize> {
     check_order(py, max_order)?;
     let s = b.len();
     let a = parse_matrix(py, &a, s)?;
     let b: Vec<BigRational> = b.iter().map(|x| parse_number(py, x)).collect::<PyResult<_>>()?;
     let tol = parse_number(py, tol)?;
+    let second = second_derivative_part(py, s, alpha, beta2)?;
     guarded(py, || {
         let set = tree_set(py, max_order)?;
         let poll = SignalPoll::new();
         let order = py.detach(|| {
-            let scaled = ScaledTableau::new(&a);
+            let scaled = scaled_tableau(&a, &second);
             let cancel = || poll.stop();
-            Checker::new(&scaled, &set).with_cancel(&cancel).order(&b, &tol)
+            let mut checker = Checker::new(&scaled, &set).with_cancel(&cancel);
+            match &second {
+                Some(part) => checker.order_limiting(&b, &part.beta2, &tol),
+                None => checker.order(&b, &tol),
+            }
         });
         match poll.take_error(py, "the order computation") {
             Some(e) => Err(e),

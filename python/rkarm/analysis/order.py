@@ -1,6 +1,14 @@
 """Order conditions: the residual b . Phi(t) - 1/gamma(t) of every rooted tree,
 the computed order, and the error coefficients.
 
+A limiting formula (stage i: y + h sum_j a_ij f_j + h^2 alpha_i y''; update
+y + h sum_j b_j f_j + h^2 beta2 y'') has the same trees: h^2 y'' = h^2 F([tau])
+adds alpha_i to each stage's coefficient of [tau] and beta2 to the update's,
+so its residuals and order are computed with alpha and beta2 (the core's
+``ScaledTableau::with_alpha``). A nonlinear-mean RK4 is not a tableau: its
+order (``Method.order``) comes from the conditions derived in
+docs/nonlinear-means.md, and the per-tree functions here refuse it.
+
 Normalisations of the error coefficients (both are offered, say which you use):
 
 - ``"nodepy"``: tau(t) = (Phi(t) - 1/gamma(t)) / sigma(t), the coefficient of
@@ -32,7 +40,7 @@ from typing import Literal
 import numpy as np
 
 from .. import _core
-from ..errors import InvalidArgumentError
+from ..errors import InvalidArgumentError, NotSupportedError
 from ..methods import Method
 from ..methods import method as lookup
 from .trees import MAX_TREE_ORDER, RootedTree, checked_order, interruptible, rooted_trees
@@ -99,6 +107,21 @@ def _embedded_index(method: Method, embedded: object) -> int | None:
     return int(embedded)
 
 
+def _second_derivative_part(method: Method) -> dict[str, object]:
+    """The keyword arguments that make the core's exact check that of a limiting formula (none for a tableau);
+    a nonlinear mean has no tree residuals of its own."""
+    if method.family == "nonlinear-mean":
+        raise NotSupportedError(
+            f"{method.name} is a nonlinear-mean RK4 ({method.mean} mean), not a tableau: its B-series is not "
+            f"b . Phi(t) of one tableau, so it has no per-tree residuals here. Its order ({method.order}) is "
+            "Method.order, from the conditions derived in docs/nonlinear-means.md"
+        )
+    if method.family != "limiting":
+        return {}
+    assert method.beta2 is not None
+    return {"alpha": [_text(x) for x in method.alpha], "beta2": _text(method.beta2)}
+
+
 def _weights(method: Method, embedded: int | None) -> tuple[Fraction, ...]:
     k = _embedded_index(method, embedded)
     return method.b if k is None else method.embedded[k].b
@@ -116,8 +139,11 @@ def order_conditions(
     top = min(method.order + 1, MAX_TREE_ORDER) if max_order is None else checked_order(max_order)
     trees = rooted_trees(top)
     tol = method.tolerance or Fraction(0)
+    second = _second_derivative_part(method)
     if exact:
-        res = [_fraction(r) for r in _core.exact_residuals(_full_a(method), [_text(x) for x in b], top)]
+        res = [_fraction(r) for r in _core.exact_residuals(_full_a(method), [_text(x) for x in b], top, **second)]
+    elif second:
+        raise NotSupportedError(f"{method.name} is a limiting formula: its residuals are computed exactly only")
     else:
         A = np.array([[float(x) for x in row] for row in method.A])
         vals = _core.float_residuals(A, np.array([float(x) for x in b]), top)
@@ -134,7 +160,10 @@ def order(method: Method, *, embedded: int | None = None, max_order: int = 14) -
     b = _weights(method, embedded)
     max_order = checked_order(max_order)
     tol = method.tolerance or Fraction(0)
-    return int(_core.exact_order(_full_a(method), [_text(x) for x in b], max_order, _text(tol)))
+    if method.family == "nonlinear-mean":
+        return method.order
+    second = _second_derivative_part(method)
+    return int(_core.exact_order(_full_a(method), [_text(x) for x in b], max_order, _text(tol), **second))
 
 
 @interruptible("error_coefficients")

@@ -288,7 +288,8 @@ def test_the_order_command_with_a_negative_max_order() -> None:
     )
     assert r.returncode == 2, r.stderr
     assert "Traceback" not in r.stdout + r.stderr
-    assert "max_order: must be between 1 and 15, got -1" in r.stdout
+    # the CLI checks its argument before the API would (which says "max_order: must be between 1 and 15")
+    assert r.stdout.count("\n") == 1 and "--max-order" in r.stdout and "-1" in r.stdout, r.stdout
 
 
 def _interrupt_after(seconds: float) -> threading.Timer:

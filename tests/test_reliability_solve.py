@@ -434,7 +434,9 @@ def test_simulate_gives_a_trajectory_or_an_rkarm_error(t_span, h, rtol, method, 
         return
     t0, t1 = (float(t) for t in t_span)
     assert tr.status in (-1, 0) and t0 < t1
-    assert np.all((tr.t >= t0) & (tr.t <= t1 + 1e-9 * (t1 - t0)))
+    # output times within rounding of an end (the core allows 1e-12 of the span) are taken as given, at either end
+    slack = 1e-9 * (t1 - t0)
+    assert np.all((tr.t >= t0 - slack) & (tr.t <= t1 + slack))
     if tr.status == 0 and t_eval is None:
         assert tr.t[0] == t0 and tr.t[-1] == t1
     assert tr.theta.shape == (tr.t.size, 2)

@@ -401,22 +401,12 @@ def test_analysis_of_a_limiting_formula_includes_its_second_derivative(path) -> 
     """rkarm.analysis takes a limiting formula's alpha and beta2: every residual up to order p + 1 equals
     the independent Fraction recursion of tests/reference/butcher_trees.py (the file read with tomllib),
     and analysis.order equals the method's computed and claimed order (it was 1: the y'' part ignored)."""
-    import tomllib
-
     from reference import butcher_trees as ref
     from rkarm import analysis
 
-    data = tomllib.loads(path.read_text())
-    m_stages = len(data["b"])
-    A = [[Fraction(0)] * m_stages for _ in range(m_stages)]
-    for i, row in enumerate(data["A"]):
-        for j, x in enumerate(row[:i]):
-            A[i][j] = Fraction(x)
-    alpha = [Fraction(x) for x in data["alpha"]]
-    b = [Fraction(x) for x in data["b"]]
-    beta2 = Fraction(data["beta2"])
-    m = rkarm.method(data["name"])
-    assert analysis.order(m) == m.order == data["claimed_order"]
+    tab = ref.load_limiting(path)
+    m = rkarm.method(tab["name"])
+    assert analysis.order(m) == m.order == tab["claimed_order"]
     conds = analysis.order_conditions(m)
     trees = [c.tree for c in conds]
 
@@ -424,7 +414,7 @@ def test_analysis_of_a_limiting_formula_includes_its_second_derivative(path) -> 
         return tuple(sorted(nested(c) for c in trees[k].children))
 
     for c in conds:
-        assert c.residual == ref.limiting_residual(nested(c.tree.index), A, alpha, b, beta2), c.tree.name
+        assert c.residual == ref.limiting_residual(nested(c.tree.index), tab), c.tree.name
     p = m.order
     assert all(c.satisfied for c in conds if c.tree.order <= p)
     assert not all(c.satisfied for c in conds if c.tree.order == p + 1)

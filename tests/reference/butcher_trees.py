@@ -226,29 +226,3 @@ def load_limiting(path: Path) -> dict:
         "alpha": [Fraction(x) for x in data["alpha"]],
         "beta2": Fraction(data["beta2"]),
     }
-
-
-def limiting_residual(
-    t: Tree, A: list[list[Fraction]], alpha: list[Fraction], b: list[Fraction], beta2: Fraction
-) -> Fraction:
-    """The residual of tree t for a limiting formula: stage i is y + h sum_j a_ij f_j + h^2 alpha_i y''
-    and the update y + h sum_j b_j f_j + h^2 beta2 y'', with y'' = F([tau]) at the step's start. As a
-    B-series, h^2 y'' has the coefficient 1 on the tree [tau] and 0 elsewhere, so it adds alpha_i to
-    stage i's coefficient of [tau] (a child [tau] of t) and beta2 to the update's (t = [tau] itself)."""
-    s = len(A)
-    tall2: Tree = ((),)
-
-    def stage(u: Tree) -> list[Fraction]:
-        v = [Fraction(1)] * s
-        for w in u:
-            phi = stage(w)
-            g = [sum((A[i][j] * phi[j] for j in range(s)), Fraction(0)) for i in range(s)]
-            if w == tall2:
-                g = [g[i] + alpha[i] for i in range(s)]
-            v = [v[i] * g[i] for i in range(s)]
-        return v
-
-    update = sum((bi * vi for bi, vi in zip(b, stage(t), strict=True)), Fraction(0))
-    if t == tall2:
-        update += beta2
-    return update - Fraction(1, density(t))

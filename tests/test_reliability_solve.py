@@ -329,10 +329,15 @@ def test_ctrl_c_during_a_sampled_simulation_with_short_periods_raises_interrupte
 @pytest.mark.parametrize("h", [None, 1e-7])
 def test_ctrl_c_during_solve_ivp_of_a_builtin_system_keeps_the_result(h) -> None:
     sys = rkarm.systems.LinearSystem([[0.0, 1.0], [-1.0, 0.0]])
+    rkarm.method("RK4")  # the registry is built on first use: not inside the timer's window
+    # 10^11 fixed steps, or a minute of adaptive ones: the signal at 0.3 s always lands inside the run
+    t1 = 1e4 if h else 1e6
     timer = interrupt_after(0.3)
     try:
         with pytest.raises(Interrupted) as info:
-            rkarm.solve_ivp(sys, (0.0, 1e4), [1.0, 0.0], method="RK4", h=h, rtol=1e-12, atol=1e-12, t_eval=[1e4])
+            rkarm.solve_ivp(
+                sys, (0.0, t1), [1.0, 0.0], method="RK4", h=h, rtol=1e-12, atol=1e-12, t_eval=[t1], max_steps=10**9
+            )
     finally:
         timer.cancel()
     part = info.value.partial

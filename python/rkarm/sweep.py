@@ -1160,6 +1160,11 @@ def _run_dask(
                     rows = int(fut.result())
                 except CancelledError as exc:
                     raise _cancelled(sweep, directory, address, c, exc) from None
+                except OSError as exc:
+                    # distributed's CommClosedError (an OSError): the result could not be gathered because the
+                    # connection to the scheduler is gone, which (depending on timing) comes instead of the
+                    # cancellation of every task
+                    raise _cancelled(sweep, directory, address, c, exc, lost=True) from None
                 except Exception as exc:
                     raise SweepError(
                         f"chunk {c} (runs {sweep.chunk_runs(c).start}-{sweep.chunk_runs(c).stop - 1}) failed: {exc!r}"
@@ -1181,15 +1186,18 @@ def _run_dask(
             raise
 
 
-def _cancelled(sweep: Sweep, directory: Path, address: str, chunk: int, exc: BaseException) -> SchedulerError:
-    """The error for a chunk whose task was cancelled: mostly because the connection to the scheduler was lost
-    (the scheduler died or the network failed), which cancels every task of the sweep."""
+def _cancelled(
+    sweep: Sweep, directory: Path, address: str, chunk: int, exc: BaseException, *, lost: bool = False
+) -> SchedulerError:
+    """The error for a chunk whose task was cancelled or whose result could not be gathered: mostly because the
+    connection to the scheduler was lost (the scheduler died or the network failed), which cancels every task
+    of the sweep."""
     have = sum(_chunk_path(directory, c).exists() for c in range(sweep.n_chunks))
     out = directory.parent
     reason = getattr(exc, "reason", "")
     what = (
         f"lost the connection to the Dask scheduler at {address}"
-        if reason == "scheduler-connection-lost"
+        if lost or reason == "scheduler-connection-lost"
         else f"the task of chunk {chunk} was cancelled on the Dask scheduler at {address} ({reason or exc!r})"
     )
     return SchedulerError(

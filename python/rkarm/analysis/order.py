@@ -107,8 +107,8 @@ def _embedded_index(method: Method, embedded: object) -> int | None:
     return int(embedded)
 
 
-def _second_derivative_part(method: Method) -> dict[str, object]:
-    """The keyword arguments that make the core's exact check that of a limiting formula (none for a tableau);
+def _second_derivative_part(method: Method) -> tuple[list[str] | None, str | None]:
+    """(alpha, beta2) that make the core's exact check that of a limiting formula ((None, None) for a tableau);
     a nonlinear mean has no tree residuals of its own."""
     if method.family == "nonlinear-mean":
         raise NotSupportedError(
@@ -117,9 +117,9 @@ def _second_derivative_part(method: Method) -> dict[str, object]:
             "Method.order, from the conditions derived in docs/nonlinear-means.md"
         )
     if method.family != "limiting":
-        return {}
+        return None, None
     assert method.beta2 is not None
-    return {"alpha": [_text(x) for x in method.alpha], "beta2": _text(method.beta2)}
+    return [_text(x) for x in method.alpha], _text(method.beta2)
 
 
 def _weights(method: Method, embedded: int | None) -> tuple[Fraction, ...]:
@@ -139,10 +139,10 @@ def order_conditions(
     top = min(method.order + 1, MAX_TREE_ORDER) if max_order is None else checked_order(max_order)
     trees = rooted_trees(top)
     tol = method.tolerance or Fraction(0)
-    second = _second_derivative_part(method)
+    alpha, beta2 = _second_derivative_part(method)
     if exact:
-        res = [_fraction(r) for r in _core.exact_residuals(_full_a(method), [_text(x) for x in b], top, **second)]
-    elif second:
+        res = [_fraction(r) for r in _core.exact_residuals(_full_a(method), [_text(x) for x in b], top, alpha, beta2)]
+    elif alpha is not None:
         raise NotSupportedError(f"{method.name} is a limiting formula: its residuals are computed exactly only")
     else:
         A = np.array([[float(x) for x in row] for row in method.A])
@@ -162,8 +162,8 @@ def order(method: Method, *, embedded: int | None = None, max_order: int = 14) -
     tol = method.tolerance or Fraction(0)
     if method.family == "nonlinear-mean":
         return method.order
-    second = _second_derivative_part(method)
-    return int(_core.exact_order(_full_a(method), [_text(x) for x in b], max_order, _text(tol), **second))
+    alpha, beta2 = _second_derivative_part(method)
+    return int(_core.exact_order(_full_a(method), [_text(x) for x in b], max_order, _text(tol), alpha, beta2))
 
 
 @interruptible("error_coefficients")

@@ -12,7 +12,7 @@ A deliberate change of the numbers (a new method, a scenario, a corrected formul
 ``python tests/fingerprint/record.py --write``, in a commit of its own that says why.
 
 ``RKARM_FINGERPRINT_FULL=1`` also recomputes the slow keys (the stability intervals of DOP853 and Vern9,
-Vern9's error constant: about 25 s more).
+Vern9's error constant: tens of seconds more).
 """
 
 from __future__ import annotations

@@ -194,15 +194,29 @@ def read_results(out: Path) -> dict[str, np.ndarray]:
     return {name: np.asarray(t.column(name).to_numpy(zero_copy_only=False)) for name in t.column_names}
 
 
+def sweep_on_the_cluster(tmp_path: Path, cluster: Cluster, path: Path) -> tuple[str, Path, subprocess.Popen[Any]]:
+    """A scheduler and two workers, and `rkarm sweep --scheduler` on them writing to tmp_path/dask (its log in
+    tmp_path/sweep.log): (the address, the out dir, the sweep's process)."""
+    address = cluster.start(n_workers=2)
+    out = tmp_path / "dask"
+    return (
+        address,
+        out,
+        start_rkarm_sweep([str(path), "--scheduler", address, "--out", str(out)], tmp_path / "sweep.log"),
+    )
+
+
+def wait_for_two_chunks(out: Path, sweep: subprocess.Popen[Any]) -> None:
+    wait_until(lambda: len(chunk_files(out)) >= 2 or sweep.poll() is not None, 60, "two chunks to finish")
+
+
 def test_a_worker_process_killed_mid_sweep_loses_no_row(
     tmp_path: Path, cluster: Cluster, slow_sweep: tuple[Path, dict[str, np.ndarray]]
 ) -> None:
     path, expected = slow_sweep
-    address = cluster.start(n_workers=2)
-    out = tmp_path / "dask"
-    sweep = start_rkarm_sweep([str(path), "--scheduler", address, "--out", str(out)], tmp_path / "sweep.log")
+    address, out, sweep = sweep_on_the_cluster(tmp_path, cluster, path)
     try:
-        wait_until(lambda: len(chunk_files(out)) >= 2 or sweep.poll() is not None, 60, "two chunks to finish")
+        wait_for_two_chunks(out, sweep)
         busy = cluster.busy_worker_pids()
         done_at_kill = len(chunk_files(out))
         assert sweep.poll() is None, (tmp_path / "sweep.log").read_text()
@@ -225,12 +239,10 @@ def test_a_scheduler_killed_mid_sweep_keeps_the_finished_chunks_and_resume_redoe
     tmp_path: Path, cluster: Cluster, slow_sweep: tuple[Path, dict[str, np.ndarray]]
 ) -> None:
     path, expected = slow_sweep
-    address = cluster.start(n_workers=2)
-    out = tmp_path / "dask"
+    address, out, sweep = sweep_on_the_cluster(tmp_path, cluster, path)
     log = tmp_path / "sweep.log"
-    sweep = start_rkarm_sweep([str(path), "--scheduler", address, "--out", str(out)], log)
     try:
-        wait_until(lambda: len(chunk_files(out)) >= 2 or sweep.poll() is not None, 60, "two chunks to finish")
+        wait_for_two_chunks(out, sweep)
         assert sweep.poll() is None, log.read_text()
         assert cluster.scheduler is not None
         cluster.scheduler.send_signal(signal.SIGKILL)

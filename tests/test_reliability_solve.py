@@ -190,6 +190,8 @@ def test_an_adaptive_simulation_at_the_limit_stops_and_keeps_its_records() -> No
 BAD_ARGUMENTS = [
     ({"h": "small"}, InvalidArgumentError, "h: must be a real number"),
     ({"h": True}, InvalidArgumentError, "h: must be a real number"),
+    ({"h": 10**400}, InvalidArgumentError, "h: must be a real number such as 0.01, got an integer of 401 digits"),
+    ({"atol": 10**400}, InvalidArgumentError, "atol: must be a real number such as 1e-9, got an integer of 401"),
     ({"h": -0.1}, InvalidArgumentError, "h: must be a positive finite step"),
     ({"h": math.nan}, InvalidArgumentError, "h: must be a positive finite step"),
     ({"h": math.inf}, InvalidArgumentError, "h: must be a positive finite step"),

@@ -426,7 +426,9 @@ def test_analysis_refuses_tree_residuals_of_a_nonlinear_mean() -> None:
     from rkarm.errors import NotSupportedError
 
     m = rkarm.method("RKCeM")
-    assert analysis.order(m) == m.order == 2
+    # 2 for systems (docs/nonlinear-means.md, section 1.4), the slope that
+    # test_mean_methods_reach_their_measured_orders_in_double measures on a coupled system
+    assert analysis.order(m) == 2
     with pytest.raises(NotSupportedError, match="nonlinear-mean"):
         analysis.order_conditions(m)
     with pytest.raises(NotSupportedError, match="nonlinear-mean"):

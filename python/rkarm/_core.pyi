@@ -6,7 +6,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 __version__: str
+MAX_DIGITS: int
+DEFAULT_MAX_OUTPUT_BYTES: int
 __all__ = [
+    "DEFAULT_MAX_OUTPUT_BYTES",
+    "MAX_DIGITS",
     "CoreClosedLoop",
     "CoreMethod",
     "CorePlanarChain",
@@ -239,6 +243,15 @@ class CoreClosedLoop:
     @property
     def dim(self) -> int: ...
     def system(self) -> CoreSystem: ...
+    def check_output_size(
+        self,
+        t0: float,
+        t1: float,
+        h: float | None = None,
+        adaptive: tuple[Any, ...] | None = None,
+        t_eval: NDArray[np.float64] | None = None,
+        max_output_bytes: int = ...,
+    ) -> None: ...
     def simulate(
         self,
         method: CoreMethod,

@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
+from ._checks import shown
 from .errors import Interrupted, InvalidArgumentError
 from .methods import Method
 from .methods import method as find_method
@@ -290,12 +291,7 @@ def _run_scenario(base: Scenario, i: int, overrides: dict[str, Any]) -> Scenario
     try:
         return base.with_overrides(overrides)
     except ScenarioError as exc:
-        raise ScenarioError(f"overrides of run {i} ({_short(overrides)}): {exc}", exc.key) from None
-
-
-def _short(v: Any) -> str:
-    text = repr(v)
-    return text if len(text) <= 80 else text[:77] + "..."
+        raise ScenarioError(f"overrides of run {i} ({shown(overrides)}): {exc}", exc.key) from None
 
 
 def _gain_runs(base: Scenario, overrides: Any, runs: list[dict[str, Any]]) -> _Runs | None:

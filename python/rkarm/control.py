@@ -37,6 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
+from ._checks import as_float, is_real
 from .errors import InvalidArgumentError, ShapeError
 from .models import PlanarChain
 from .systems import BuiltinSystem
@@ -130,9 +131,9 @@ def _numbers(owner: str, name: str, value: object) -> NDArray[np.float64]:
 
 
 def _check_time(owner: str, name: str, value: object, positive: bool) -> None:
-    ok = isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
-    if not ok or not np.isfinite(float(value)) or (positive and not float(value) > 0):  # type: ignore[arg-type]
-        what = "a finite number > 0 (s)" if positive else "a finite number (s)"
+    what = "a finite number > 0 (s)" if positive else "a finite number (s)"
+    ok = is_real(value) and math.isfinite(v := as_float(f"{owner}: {name}", value, what))
+    if not ok or (positive and not v > 0):
         raise InvalidArgumentError(f"{owner}: {name} must be {what}, got {value!r}")
 
 

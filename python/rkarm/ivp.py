@@ -21,7 +21,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _checks as checks
 from . import _core
+from ._checks import shown
 from .errors import InvalidArgumentError, NotSupportedError, ShapeError
 from .events import LinearEvent
 from .methods import Method
@@ -145,56 +147,11 @@ def _as_span(t_span: Sequence[float]) -> tuple[float, float]:
         raise InvalidArgumentError(f"t_span: must be a pair of numbers (t0, t1), got {t_span!r}") from e
 
 
-#: The types a real number argument may have (bool is an int, but not a step or a tolerance).
-_REAL = (int, float, np.integer, np.floating)
-
-
-def _real(name: str, value: Any, example: str) -> float:
-    """A real number argument as a float (finite or not: the caller checks the range)."""
-    if type(value) is float:
-        return value
-    if isinstance(value, _REAL) and not isinstance(value, bool | np.bool_):
-        return float(value)
-    if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf":
-        return float(value)
-    raise InvalidArgumentError(
-        f"{name}: must be a real number such as {example}, got {value!r} ({type(value).__name__})"
-    )
-
-
-def _positive(name: str, value: Any, example: str, allow_inf: bool = False, noun: str = "") -> float:
-    """A positive real number argument (finite unless ``allow_inf``); ``noun`` names what it is."""
-    x = _real(name, value, example)
-    if not (x > 0 and (allow_inf or math.isfinite(x))):
-        kind = "positive" if allow_inf else "positive and finite" if not noun else f"a positive finite {noun}"
-        raise InvalidArgumentError(f"{name}: must be {kind}, got {x}; give a number such as {example}")
-    return x
-
-
-def _count(name: str, value: Any, example: str) -> int:
-    """A positive whole number (an integral float such as 1e6 is taken)."""
-    if isinstance(value, int | np.integer) and not isinstance(value, bool | np.bool_):
-        n = int(value)
-    elif isinstance(value, float | np.floating) and math.isfinite(value) and float(value).is_integer():
-        n = int(value)
-    else:
-        raise InvalidArgumentError(f"{name}: must be a positive whole number such as {example}, got {value!r}")
-    if n < 1:
-        raise InvalidArgumentError(f"{name}: must be at least 1, got {n}; give a number such as {example}")
-    return n
-
-
-def _flag(name: str, value: Any) -> bool:
-    if value is None or isinstance(value, bool | np.bool_) or (isinstance(value, int) and value in (0, 1)):
-        return bool(value)
-    raise InvalidArgumentError(f"{name}: must be True or False, got {value!r}")
-
-
 def _as_times(t_eval: ArrayLike) -> NDArray[np.float64]:
     arr = np.asarray(t_eval)
     if arr.dtype.kind not in "biuf":
         raise InvalidArgumentError(
-            f"t_eval: must be an array of real times inside t_span, got {_short(t_eval)} (dtype {arr.dtype})"
+            f"t_eval: must be an array of real times inside t_span, got {shown(t_eval, 60)} (dtype {arr.dtype})"
         )
     te = np.ascontiguousarray(arr, dtype=np.float64)
     if te.ndim != 1:
@@ -202,14 +159,9 @@ def _as_times(t_eval: ArrayLike) -> NDArray[np.float64]:
     return te
 
 
-def _short(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
 #: The output limit when neither the argument nor the environment sets one:
 #: 4 GiB, or half the machine's memory where that is less.
-DEFAULT_MAX_OUTPUT_BYTES = 4 << 30
+DEFAULT_MAX_OUTPUT_BYTES: int = _core.DEFAULT_MAX_OUTPUT_BYTES
 #: The environment variable that sets the output limit (bytes; 8e9 or 8GiB also read).
 OUTPUT_LIMIT_VARIABLE = "RKARM_MAX_OUTPUT_BYTES"
 _UNITS = {"": 1, "B": 1, "KB": 10**3, "MB": 10**6, "GB": 10**9, "KIB": 2**10, "MIB": 2**20, "GIB": 2**30}
@@ -241,7 +193,7 @@ def output_limit(max_output_bytes: int | float | None = None) -> int:
     ``max_output_bytes`` when given, else the environment variable ``RKARM_MAX_OUTPUT_BYTES``
     (``8000000000``, ``8e9`` or ``8GiB``), else 4 GiB (half the machine's memory where that is less)."""
     if max_output_bytes is not None:
-        return _count("max_output_bytes", max_output_bytes, "8 * 2**30 (8 GiB)")
+        return checks.count("max_output_bytes", max_output_bytes, "8 * 2**30 (8 GiB)")
     env = os.environ.get(OUTPUT_LIMIT_VARIABLE)
     if env is None or not env.strip():
         return _DEFAULT_LIMIT
@@ -296,14 +248,14 @@ def _controller(spec: str | dict[str, float] | tuple[float, ...], m: Method) -> 
             raise InvalidArgumentError(
                 f"controller: unknown keys {sorted(unknown)}; use safety, beta, fac_min, fac_max"
             )
-        base.update({k: _real(f"controller['{k}']", v, "0.9") for k, v in spec.items()})
+        base.update({k: checks.real(f"controller['{k}']", v, "0.9") for k, v in spec.items()})
         return (base["safety"], base["beta"], base["fac_min"], base["fac_max"])
     if not isinstance(spec, list | tuple):
         raise InvalidArgumentError(
             f"controller: must be one of {sorted(CONTROLLERS)}, a dict or a tuple (safety, beta, fac_min, fac_max), "
             f"got {spec!r}"
         )
-    values = tuple(_real(f"controller[{i}]", v, "0.9") for i, v in enumerate(spec))
+    values = tuple(checks.real(f"controller[{i}]", v, "0.9") for i, v in enumerate(spec))
     if len(values) != 4:
         raise InvalidArgumentError("controller: give (safety, beta, fac_min, fac_max)")
     return (values[0], values[1], values[2], values[3])
@@ -353,20 +305,23 @@ def _tolerances(rtol: float, atol: float | ArrayLike, n: int) -> tuple[float, fl
         return rtol, atol  # the common case, valid as given
     if isinstance(rtol, list | tuple | np.ndarray) and np.ndim(rtol) != 0:
         raise ShapeError(f"rtol: must be a scalar, got shape {np.shape(rtol)}")
-    rr = _real("rtol", rtol, "1e-6")
+    rr = checks.real("rtol", rtol, "1e-6")
     if not (math.isfinite(rr) and rr > 0):
         raise InvalidArgumentError(f"rtol: must be positive and finite, got {rr}")
     if rr < _RTOL_FLOOR:
         warnings.warn(f"rtol={rr} is below 100*eps; using {_RTOL_FLOOR:.3g}", stacklevel=3)
         rr = _RTOL_FLOOR
-    if isinstance(atol, _REAL) and not isinstance(atol, bool | np.bool_):
-        if not (math.isfinite(atol) and atol >= 0):
-            raise InvalidArgumentError(f"atol: must be non-negative and finite, got {atol}; give a number such as 1e-9")
-        return rr, float(atol)
+    if checks.is_real(atol):
+        scalar = checks.real("atol", atol, "1e-9")
+        if not (math.isfinite(scalar) and scalar >= 0):
+            raise InvalidArgumentError(
+                f"atol: must be non-negative and finite, got {scalar}; give a number such as 1e-9"
+            )
+        return rr, scalar
     raw = np.asarray(atol)
     if raw.dtype.kind not in "iuf":
         raise InvalidArgumentError(
-            f"atol: must be a real number such as 1e-9, or one per component of y0, got {_short(atol)}"
+            f"atol: must be a real number such as 1e-9, or one per component of y0, got {shown(atol, 60)}"
         )
     a = raw.astype(np.float64)
     if a.ndim > 1 or (a.ndim == 1 and a.shape != (n,)):
@@ -531,7 +486,7 @@ def solve_ivp(
                 "dense_output and events need the adaptive integrator (leave h unset); "
                 "with a fixed step h, use t_eval to choose output times"
             )
-        step = _positive("h", h, "0.01", noun="step")
+        step = checks.positive("h", h, "0.01", noun="step")
         raw = _core.solve_fixed(m._core, target, t0, t1, y, step, te, args, second_derivative, jac, jvp, dfdt, limit)
         return _result(raw, m, step)
 
@@ -539,10 +494,10 @@ def solve_ivp(
     funcs = terminal = direction = native = None  # no events: the result's t_events, y_events are None
     if events is not None:
         funcs, terminal, direction, native = _event_args(events, y.size)
-    max_step = _positive("max_step", max_step, "0.1 (or inf, the default)", allow_inf=True)
-    min_step = _real("min_step", min_step, "0.0")
-    first = None if first_step is None else _positive("first_step", first_step, "1e-3")
-    steps = _count("max_steps", max_steps, "1_000_000")
+    max_step = checks.positive("max_step", max_step, "0.1 (or inf, the default)", allow_inf=True)
+    min_step = checks.real("min_step", min_step, "0.0")
+    first = None if first_step is None else checks.positive("first_step", first_step, "1e-3")
+    steps = checks.count("max_steps", max_steps, "1_000_000")
     # positional: keyword arguments cost the binding a lookup each
     raw = _core.solve_adaptive(
         m._core,
@@ -559,7 +514,7 @@ def solve_ivp(
         min_step,
         steps,
         te,
-        _flag("dense_output", dense_output),
+        checks.flag("dense_output", dense_output),
         funcs,
         terminal,
         direction,

@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from . import _core as _ext
+from ._files import read_toml_text
 from .errors import InvalidArgumentError, MethodFileError, UnknownMethodError
 
 __all__ = ["DenseOutput", "EmbeddedWeights", "Method", "method", "methods"]
@@ -172,7 +173,14 @@ class Method:
                 f"path: expected the path of a method file (str or os.PathLike), got {type(path).__name__} {path!r}"
             )
         p = Path(path)
-        return cls.from_toml_text(_read_method_file(p), origin=str(p), strict=strict)
+        text = read_toml_text(
+            p,
+            MethodFileError,
+            "method file",
+            location="{path}: line {line}:",
+            missing_hint=" (`rkarm methods` lists the built-in methods)",
+        )
+        return cls.from_toml_text(text, origin=str(p), strict=strict)
 
     @classmethod
     def from_toml_text(cls, text: str, *, origin: str = "<text>", strict: bool = True) -> Method:
@@ -281,11 +289,13 @@ def _text(key: str, x: Any) -> str:
     if isinstance(x, bool):
         raise MethodFileError(f"<arrays>: key '{key}': {x!r} is a bool, not a coefficient; write 0 or 1")
     if isinstance(x, numbers.Rational):
-        # the core's limit is MAX_DIGITS = 1000 digits a side; Python refuses str() beyond 4300
-        if max(abs(int(x.numerator)), int(x.denominator)).bit_length() > 3330:
+        # the core's limit is MAX_DIGITS a side; Python refuses str() beyond 4300 digits, so the size is
+        # told from the bit length (a number of b bits has at least b log10(2) - 1 digits)
+        limit = _ext.MAX_DIGITS
+        if max(abs(int(x.numerator)), int(x.denominator)).bit_length() > (limit + 1) / math.log10(2):
             raise MethodFileError(
-                f"<arrays>: key '{key}': the coefficient has more than 1000 digits, "
-                "beyond rkarm's limit of 1000 per number"
+                f"<arrays>: key '{key}': the coefficient has more than {limit} digits, "
+                f"beyond rkarm's limit of {limit} per number"
             )
         return f"{x.numerator}/{x.denominator}"
     if isinstance(x, numbers.Real):
@@ -325,41 +335,6 @@ def _order_argument(key: str, value: Any) -> int:
     if isinstance(value, bool) or not isinstance(value, numbers.Integral) or not 1 <= int(value) <= 10**6:
         raise MethodFileError(f"<arrays>: key '{key}': expected a positive integer, got {value!r}")
     return int(value)
-
-
-_MAX_FILE_BYTES = 4 << 20
-"""The largest method file rkarm reads (the core's ``method::MAX_FILE_BYTES``)."""
-
-
-def _read_method_file(p: Path) -> str:
-    """The text of a method file, or a MethodFileError saying why it cannot be read."""
-    try:
-        if p.is_dir():
-            raise MethodFileError(
-                f"{p}: cannot read the method file: it is a directory; give the path of a *.toml file"
-            )
-        with p.open("rb") as f:
-            data = f.read(_MAX_FILE_BYTES + 1)  # a bounded read: /dev/zero or a huge file is not read whole
-    except FileNotFoundError:
-        raise MethodFileError(
-            f"{p}: cannot read the method file: there is no such file; check the path "
-            "(`rkarm methods` lists the built-in methods)"
-        ) from None
-    except OSError as e:
-        raise MethodFileError(f"{p}: cannot read the method file: {e.strerror or e}") from None
-    if len(data) > _MAX_FILE_BYTES:
-        raise MethodFileError(
-            f"{p}: the file has more than {_MAX_FILE_BYTES} bytes, rkarm's limit for a method file; "
-            "is it the right file?"
-        )
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as e:
-        line = data[: e.start].count(b"\n") + 1
-        raise MethodFileError(
-            f"{p}: line {line}: not UTF-8 text (byte {data[e.start]:#04x} at offset {e.start}); "
-            "save the method file as UTF-8"
-        ) from None
 
 
 @cache

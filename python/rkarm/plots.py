@@ -20,7 +20,6 @@ matplotlib state alone. The returned figures need no ``plt.close``.
 
 from __future__ import annotations
 
-import math
 import shutil
 import subprocess
 import tempfile
@@ -35,6 +34,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
+from . import _checks as checks
 from .errors import InvalidArgumentError, NotSupportedError
 from .scenarios import ReducedArmRun
 from .simulation import Trajectory
@@ -101,16 +101,6 @@ def _check_joint(tr: Trajectory, joint: object) -> int:
     if not 1 <= i <= n:
         raise InvalidArgumentError(f"joint: expected 1 to {n} (1-based, the arm has {n} joints), got {i}")
     return i - 1
-
-
-def _positive(name: str, value: object) -> float:
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise InvalidArgumentError(f"{name}: expected a positive number, got {value!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise InvalidArgumentError(f"{name}: expected a finite positive number, got {value!r}")
-    return v
 
 
 def check_figure_path(path: str | Path, what: str = "path") -> Path:
@@ -367,7 +357,7 @@ def save_all(tr: Trajectory, out_dir: str | Path, *, dpi: float = 110.0) -> list
         The n + 2 files, in the order joints, joint_1 .. joint_n, poses.
     """
     tr = _check_trajectory(tr, "save_all")
-    dpi = _positive("dpi", dpi)
+    dpi = checks.positive("dpi", dpi, "150")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     figures: list[tuple[str, Figure]] = [("joints.png", joints_figure(tr))]
@@ -571,8 +561,8 @@ def animate(
         A ``.mp4`` path without ffmpeg.
     """
     tr = _check_trajectory(tr, "animate", min_records=2)
-    fps = _positive("fps", fps)
-    dpi = _positive("dpi", dpi)
+    fps = checks.positive("fps", fps, "20")
+    dpi = checks.positive("dpi", dpi, "150")
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix not in (".gif", ".mp4"):
@@ -592,7 +582,7 @@ def animate(
     span = float(tr.t[-1] - tr.t[0])
     if not span > 0:
         raise InvalidArgumentError(f"animate: the trajectory {tr.name!r} spans no time (t0 = t_end = {tr.t[0]:g})")
-    video = min(span, MAX_VIDEO_SECONDS) if duration is None else _positive("duration", duration)
+    video = min(span, MAX_VIDEO_SECONDS) if duration is None else checks.positive("duration", duration, "10 (s)")
     n_frames = max(2, round(video * fps) + 1)
     times, idx = _frame_records(tr.t, n_frames)
     render = _frame_renderer(tr, span / video, trace, dpi)

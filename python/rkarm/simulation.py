@@ -20,10 +20,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _checks as checks
 from . import _core
 from .control import Controller
 from .errors import Interrupted, InvalidArgumentError
-from .ivp import CONTROLLERS, _as_span, _as_times, _count, _positive, _resolve_method, output_limit
+from .ivp import CONTROLLERS, _as_span, _as_times, _resolve_method, output_limit
 from .methods import Method
 from .models import PlanarChain
 
@@ -215,7 +216,7 @@ def adaptive_spec(
 ) -> tuple[Any, ...]:
     """The core's adaptive options for a closed loop of ``dim`` states (defaults rtol 1e-6, atol 1e-9,
     Hairer's PI controller); shared by :func:`simulate` and :func:`rkarm.simulate_batch`."""
-    r = 1e-6 if rtol is None else _positive("rtol", rtol, "1e-6")
+    r = 1e-6 if rtol is None else checks.positive("rtol", rtol, "1e-6")
     raw = np.asarray(1e-9 if atol is None else atol)
     if raw.dtype.kind not in "iuf" or not np.all(np.isfinite(raw)) or np.any(raw < 0):
         raise InvalidArgumentError(f"atol: must be a non-negative real number such as 1e-9 (or {dim}), got {atol!r}")
@@ -225,9 +226,9 @@ def adaptive_spec(
         raise InvalidArgumentError(
             f"atol: must be one number, or one per state component ({dim}: [x, theta, theta']), got shape {raw.shape}"
         ) from None
-    first = None if first_step is None else _positive("first_step", first_step, "1e-3")
-    top = _positive("max_step", max_step, "0.01 (or inf, the default)", allow_inf=True)
-    return (r, a.tolist(), CONTROLLERS["hairer"], first, top, _count("max_steps", max_steps, "10_000_000"))
+    first = None if first_step is None else checks.positive("first_step", first_step, "1e-3")
+    top = checks.positive("max_step", max_step, "0.01 (or inf, the default)", allow_inf=True)
+    return (r, a.tolist(), CONTROLLERS["hairer"], first, top, checks.count("max_steps", max_steps, "10_000_000"))
 
 
 def scenario_stepping(
@@ -344,7 +345,7 @@ def simulate(
     t0, t1 = _as_span(t_span)
     m = _resolve_method("RK4" if method is None else method)
     if h is not None:
-        h = _positive("h", h, "0.001", noun="step")
+        h = checks.positive("h", h, "0.001", noun="step")
     loop = controller._core_loop(chain, th0)
     adaptive = None if h is not None else adaptive_spec(rtol, atol, 3 * n, first_step, max_step, max_steps)
     te = None if t_eval is None else _as_times(t_eval)
@@ -386,7 +387,7 @@ def _run_with_progress(
     adaptive run restarts its step-size selection at each boundary."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-    _check_output_size(span, h, adaptive, t_eval, controller, u0.size, limit)
+    loop.check_output_size(span[0], span[1], h, adaptive, t_eval, limit)  # once for the whole run, not per piece
     t0, t1 = span
     unit = controller.period or h or (t1 - t0) / 100
     per_piece = max(1, round((t1 - t0) / unit / 100))
@@ -417,42 +418,6 @@ def _run_with_progress(
                 break
             u = np.asarray(raw["u_end"], dtype=np.float64)
     return _join(pieces, every_step=t_eval is None)
-
-
-def _check_output_size(
-    span: tuple[float, float],
-    h: float | None,
-    adaptive: tuple[Any, ...] | None,
-    t_eval: Array | None,
-    controller: Controller,
-    dim: int,
-    limit: int,
-) -> None:
-    """The core's up-front output check (control/simulate.rs, known_records) for a run made in pieces,
-    each of which the core checks alone."""
-    t0, t1 = span
-    if not (math.isfinite(t0) and math.isfinite(t1) and t1 > t0):
-        return  # the core's message
-    step = h if h is not None else (adaptive[4] if adaptive is not None else math.inf)
-
-    def steps_over(length: float) -> float:
-        return max(1.0, math.ceil(length / step))
-
-    if t_eval is not None:
-        records = float(t_eval.size)
-    elif controller.period:
-        records = max(1.0, math.ceil((t1 - t0) / controller.period)) * steps_over(min(controller.period, t1 - t0)) + 1
-    else:
-        records = steps_over(t1 - t0) + 1
-    n = dim // 3
-    size = records * (10 * n + 2) * 8
-    if size > limit:
-        raise InvalidArgumentError(
-            f"output: at least {records:.4e} records of a {n}-link arm need {size / 2**30:.3f} GiB of memory, above "
-            f"the limit of {limit / 2**30:.3f} GiB (max_output_bytes, or the environment variable "
-            "RKARM_MAX_OUTPUT_BYTES); record fewer points with t_eval (only the end: t_eval=[t1]), take a larger "
-            "step h, or shorten t_span, or raise the limit"
-        )
 
 
 def _join(pieces: list[dict[str, Any]], every_step: bool) -> dict[str, Any]:

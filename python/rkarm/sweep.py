@@ -31,9 +31,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import __version__
+from ._checks import shown
+from ._files import read_toml_text
 from .batch import simulate_batch
 from .errors import Interrupted, RkarmError
-from .scenarios import Scenario, ScenarioError, load_scenario, parse_toml, read_toml_text
+from .scenarios import Scenario, ScenarioError, load_scenario, parse_toml
 from .scenarios import names as scenario_names
 from .simulation import METRIC_NAMES
 
@@ -375,7 +377,7 @@ def sweep_from_dict(
         raise SweepError(f"{where}: key 'max_runs' must be an integer >= 1 (default {MAX_RUNS}), got {max_runs!r}")
     entries = data.get("parameter")
     if not isinstance(entries, list) or not entries or not all(isinstance(e, dict) for e in entries):
-        raise SweepError(f"{where}: key 'parameter' must be one or more [[parameter]] tables, got {_short(entries)}")
+        raise SweepError(f"{where}: key 'parameter' must be one or more [[parameter]] tables, got {shown(entries)}")
     _check_declared_runs(where, entries, combine, max_runs)
     parameters = [_parameter(where, i, e, base, seed, max_runs) for i, e in enumerate(entries)]
     _check_parameter_set(where, parameters)
@@ -453,11 +455,6 @@ def _check_declared_runs(where: str, entries: list[dict[str, Any]], combine: str
         )
 
 
-def _short(v: Any) -> str:
-    text = repr(v)
-    return text if len(text) <= 80 else text[:77] + "..."
-
-
 def _parameter(
     where: str, i: int, entry: dict[str, Any], base: Scenario, seed: int | None, max_runs: int | None = None
 ) -> Parameter:
@@ -480,7 +477,7 @@ def _parameter(
     if source == "values":
         values = entry["values"]
         if not isinstance(values, list) or not values:
-            raise SweepError(f"{at}: key 'values' must be a non-empty list, got {_short(values)}")
+            raise SweepError(f"{at}: key 'values' must be a non-empty list, got {shown(values)}")
         _check_count(at, "values", len(values), max_runs)
     elif source == "grid":
         values = _linspace(at, "grid", entry["grid"], max_runs)
@@ -516,7 +513,7 @@ def _parameter(
         try:
             base.with_overrides(_compose(base, [param], [v]))
         except ScenarioError as exc:
-            raise SweepError(f"{at}: the value {_short(v)} is invalid: {exc}") from None
+            raise SweepError(f"{at}: the value {shown(v)} is invalid: {exc}") from None
     return param
 
 

@@ -29,7 +29,7 @@ largest entry of its run (a component passing near 0, a settled loop's rates and
 (D111, D212, D222 are 0 by cancellation). These choices were measured: perturbing the initial states by
 2e-16 .. 1e-14 (relative) moves no float by more than the test allows, and no count. ``slow`` lists the
 keys that the test recomputes only with ``RKARM_FINGERPRINT_FULL=1`` (mpmath root finding on the stability
-polynomials of DOP853 and Vern9, Vern9's exact error constant: about 15-25 s on their own).
+polynomials of DOP853 and Vern9, Vern9's exact error constant: tens of seconds on their own).
 
 Nothing recorded here varies from run to run: two recordings are byte for byte the same (a batch runs on
 all cores, and its results do not depend on the schedule). Wall times and progress bars are not recorded.

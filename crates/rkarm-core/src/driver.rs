@@ -222,9 +222,9 @@ pub(crate) fn validate(t0: f64, t1: f64, h: f64, y0: &[f64], output: &Output) ->
 
 /// Refuse a run whose records (t and the state at each output point) would
 /// need more than `max_output_bytes`, before its first step.
-fn check_output_size(t0: f64, t1: f64, h: f64, n: usize, output: &Output, max_output_bytes: u64) -> Result<()> {
+fn check_output_size(grid: &FixedGrid, n: usize, output: &Output, max_output_bytes: u64) -> Result<()> {
     let points = match output {
-        Output::EveryStep => FixedGrid::new(t0, t1, h).steps as f64 + 1.0,
+        Output::EveryStep => grid.steps as f64 + 1.0,
         Output::At(ts) => ts.len() as f64,
     };
     let bytes = points * (n as f64 + 1.0) * 8.0;
@@ -274,8 +274,8 @@ pub fn integrate_fixed<S: OdeSystem + ?Sized>(
         return Err(CoreError::invalid("y0", format!("has {} components but the system has dimension {n}", y0.len())));
     }
     let dir = validate(t0, t1, h, y0, output)?;
-    check_output_size(t0, t1, h, n, output, opts.max_output_bytes)?;
     let fixed_grid = FixedGrid::new(t0, t1, h);
+    check_output_size(&fixed_grid, n, output, opts.max_output_bytes)?;
     // two times closer than this are the same point; relative to the span
     // as well as to h, so that a step longer than the span does not merge
     // the output times inside it with t0 (on valid steps, h <= span, it is

@@ -2,7 +2,7 @@
 //! or from arrays, validated, and with its order *computed* over rooted trees.
 
 use crate::error::{CoreError, Result};
-use crate::number::{abs, f64_problem, is_decimal, parse_checked, parse_exact};
+use crate::number::{abs, f64_problem, is_decimal, parse_checked, parse_exact, short};
 use crate::order::exact::{Checker, ScaledTableau};
 use crate::trees::TreeSet;
 use num_rational::BigRational;
@@ -548,14 +548,6 @@ fn brief(x: &BigRational) -> String {
 }
 
 /// The start of a long coefficient string, for messages.
-fn short(text: &str) -> String {
-    if text.chars().count() <= 40 {
-        text.to_string()
-    } else {
-        format!("{}...", text.chars().take(40).collect::<String>())
-    }
-}
-
 fn full_text(rows: &[Vec<String>], s: usize) -> Vec<Vec<String>> {
     rows.iter()
         .map(|r| {

@@ -113,7 +113,8 @@ fn parse_exponent(t: &str) -> Option<i64> {
 }
 
 /// The start of a long string, for messages.
-fn short(t: &str) -> String {
+/// At most 40 characters of `t` for a message (a long coefficient ends in "...").
+pub(crate) fn short(t: &str) -> String {
     if t.chars().count() <= 40 {
         t.to_string()
     } else {

@@ -13,7 +13,8 @@ use pyo3::types::{PyDict, PyList};
 use rkarm_core::adaptive::AdaptiveOptions;
 use rkarm_core::control::metrics::joint_metrics;
 use rkarm_core::control::{
-    simulate_limited, BatchOptions, BatchRun, ClosedLoop, Controller, Law, Reference, Stepping, Trajectory,
+    check_output_size, simulate_limited, BatchOptions, BatchRun, ClosedLoop, Controller, Law, Reference, Stepping,
+    Trajectory,
 };
 use rkarm_core::driver::Status;
 use std::collections::HashMap;
@@ -141,6 +142,28 @@ impl CoreClosedLoop {
     /// The closed loop as a built-in system (continuous control) for solve_ivp.
     fn system(&self) -> CoreSystem {
         CoreSystem { inner: Builtin::ClosedLoop(Box::new(self.inner.clone())) }
+    }
+
+    /// The output check that `simulate` makes before its first step, alone:
+    /// for a run made in pieces (the progress bar), checked once for the
+    /// whole span; raises the same error `simulate` would.
+    #[pyo3(signature = (t0, t1, h = None, adaptive = None, t_eval = None,
+                        max_output_bytes = rkarm_core::driver::DEFAULT_MAX_OUTPUT_BYTES))]
+    #[allow(clippy::too_many_arguments)]
+    fn check_output_size(
+        &self,
+        py: Python<'_>,
+        t0: f64,
+        t1: f64,
+        h: Option<f64>,
+        adaptive: Option<AdaptiveSpec>,
+        t_eval: Option<PyReadonlyArray1<'_, f64>>,
+        max_output_bytes: u64,
+    ) -> PyResult<()> {
+        let stepping = stepping_from(py, h, adaptive)?;
+        let t_eval = t_eval.map(|t| t.as_array().to_vec());
+        check_output_size(&self.inner, (t0, t1), &stepping, t_eval.as_deref(), max_output_bytes)
+            .map_err(|e| to_py(py, e))
     }
 
     /// A whole run: fixed steps `h`, or `adaptive`. Returns a dict of arrays

@@ -36,6 +36,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(analysis::float_residuals, m)?)?;
     m.add_function(wrap_pyfunction!(panic_for_testing, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // the core's limits, read by the Python side rather than copied
+    m.add("MAX_DIGITS", rkarm_core::number::MAX_DIGITS)?;
+    m.add("DEFAULT_MAX_OUTPUT_BYTES", rkarm_core::driver::DEFAULT_MAX_OUTPUT_BYTES)?;
     Ok(())
 }
 

@@ -528,7 +528,7 @@ pub fn solve_adaptive<'py>(
                         poll_signals(&mut interrupt)
                     }))
                 });
-                (r, interrupt.or_else(|| late_signal(py)))
+                (r, interrupt) // a signal after the last poll is looked for once, below
             }
             Some(mut sys) => {
                 let mut keep_going = || py.check_signals().is_ok();

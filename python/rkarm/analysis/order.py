@@ -88,13 +88,6 @@ def _full_a(method: Method) -> list[list[str]]:
     return [[_text(x) for x in row] for row in method.A]
 
 
-def _method(m: object) -> Method:
-    """A Method, or a built-in one by name; anything else is an InvalidArgumentError."""
-    if isinstance(m, Method):
-        return m
-    return lookup(m)  # type: ignore[arg-type]  # lookup raises rkarm errors for non-strings
-
-
 def _embedded_index(method: Method, embedded: object) -> int | None:
     if embedded is None:
         return None
@@ -134,7 +127,7 @@ def order_conditions(
     """The residual of every tree up to ``max_order`` (default: the method's
     order + 1), exactly (``Fraction``) or in floating point (``exact=False``,
     much faster, residuals as Fractions of the float values)."""
-    method = _method(method)
+    method = lookup(method)
     b = _weights(method, embedded)
     top = min(method.order + 1, MAX_TREE_ORDER) if max_order is None else checked_order(max_order)
     trees = rooted_trees(top)
@@ -156,7 +149,7 @@ def order_conditions(
 def order(method: Method, *, embedded: int | None = None, max_order: int = 14) -> int:
     """The order computed from the order conditions (exact, within the method
     file's tolerance for decimal coefficients)."""
-    method = _method(method)
+    method = lookup(method)
     b = _weights(method, embedded)
     max_order = checked_order(max_order)
     tol = method.tolerance or Fraction(0)
@@ -178,7 +171,7 @@ def error_coefficients(
     principal ones, order p + 1), in the given normalisation (module docstring)."""
     if normalisation not in ("nodepy", "hairer"):
         raise InvalidArgumentError(f"normalisation: '{normalisation}' is not 'nodepy' or 'hairer'")
-    method = _method(method)
+    method = lookup(method)
     k = _embedded_index(method, embedded)
     p = method.order if k is None else method.embedded[k].order
     q = min(p + 1, MAX_TREE_ORDER) if tree_order is None else checked_order(tree_order, "tree_order")

@@ -16,6 +16,7 @@ from typing import Any, TypeVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._checks import as_float, is_real
 from ..errors import InvalidArgumentError
 
 #: The largest result (entries) a model method allocates: an (n, n) matrix per state beyond this is a
@@ -62,21 +63,12 @@ def optional_floats(name: str, x: ArrayLike | None) -> NDArray[np.float64] | Non
 def number(name: str, x: Any, *, positive: bool = False) -> float:
     """A finite real number (``positive``: and > 0); text and booleans are refused."""
     need = "a finite number > 0" if positive else "a finite number"
-    if isinstance(x, str | bytes | bool | np.bool_) or not isinstance(x, int | float | np.integer | np.floating):
+    if not is_real(x):
         raise InvalidArgumentError(f"{name}: must be {need}, got {x!r}")
-    try:
-        v = float(x)
-    except OverflowError:  # an integer beyond the floating-point range
-        raise InvalidArgumentError(f"{name}: must be {need}, got an integer of {len(str(x))} digits") from None
+    v = as_float(name, x, need)
     if not math.isfinite(v) or (positive and v <= 0.0):
         raise InvalidArgumentError(f"{name}: must be {need}, got {v}")
     return v
-
-
-def flag(name: str, x: Any) -> bool:
-    if not isinstance(x, bool | np.bool_):
-        raise InvalidArgumentError(f"{name}: must be True or False, got {x!r}")
-    return bool(x)
 
 
 def algorithm(x: Any, allowed: tuple[str, ...]) -> str:

@@ -15,10 +15,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import _core
+from .._checks import flag
 from ..errors import InvalidArgumentError, ShapeError
 from ..systems import BuiltinSystem
 from ._checks import algorithm as _algorithm
-from ._checks import finite_result, flag, floats, number, optional_floats, result_size
+from ._checks import finite_result, floats, number, optional_floats, result_size
 
 __all__ = [
     "ALGORITHMS",

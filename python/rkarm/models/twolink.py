@@ -26,8 +26,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import _core
+from .._checks import flag
 from ..errors import ShapeError
-from ._checks import finite_result, flag, floats, number
+from ._checks import finite_result, floats, number
 from .chain import Algorithm, ArmSystem, PlanarChain
 
 __all__ = ["TwoLinkArm", "TwoLinkTerms", "printed_terms"]

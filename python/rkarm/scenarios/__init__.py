@@ -27,6 +27,8 @@ from typing import Any, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
+from .._checks import shown
+from .._files import read_toml_text
 from ..control import LAWS, Controller, Quintic, _from_validated_scenario
 from ..errors import InvalidArgumentError, RkarmError, UnknownMethodError
 from ..methods import method
@@ -170,17 +172,11 @@ def _check_table(
                 raise ScenarioError(f"{where}: missing key '{full}' ({_FORMS[form]})", table or None)
             continue
         if not _fits(form, data[key]):
-            raise _fail(where, full, f"must be {_FORMS[form]}, got {_show(data[key])}")
+            raise _fail(where, full, f"must be {_FORMS[form]}, got {shown(data[key])}")
 
 
 def _join(table: str, key: str) -> str:
     return f"{table}.{key}" if table else key
-
-
-def _show(v: Any) -> str:
-    """A value as the message shows it: short (a list of 100 000 entries is not printed whole)."""
-    text = repr(v)
-    return text if len(text) <= 80 else text[:77] + "..."
 
 
 def _finite(x: Any) -> bool:
@@ -240,7 +236,7 @@ def _check_state_values(where: str, data: dict[str, Any]) -> None:
 def _validate_simulation(where: str, sim: dict[str, Any]) -> None:
     span = sim["t_span"]
     if len(span) != 2 or not all(_finite(t) for t in span) or not span[1] > span[0]:
-        raise _fail(where, "simulation.t_span", f"must be [t0, t1], finite, with t1 > t0 (s), got {_show(span)}")
+        raise _fail(where, "simulation.t_span", f"must be [t0, t1], finite, with t1 > t0 (s), got {shown(span)}")
     if "h" in sim and ("rtol" in sim or "atol" in sim):
         raise ScenarioError(
             f"{where}: keys 'simulation.h' and 'simulation.rtol'/'atol' exclude each other; keep h (fixed steps) "
@@ -255,7 +251,7 @@ def _validate_simulation(where: str, sim: dict[str, Any]) -> None:
         raise _fail(
             where,
             "simulation.output_step",
-            f"is {sim['output_step']!r}: {count:.3g} records over the time span {_show(span)}, more than "
+            f"is {sim['output_step']!r}: {count:.3g} records over the time span {shown(span)}, more than "
             f"{MAX_RECORDS}; give a larger output step (or none: a record per step)",
         )
     if "method" in sim:
@@ -330,7 +326,7 @@ def _validate(where: str, data: Any, changed: set[str] | None = None) -> None:
         _validate_reduced(where, data)
         return
     if kind != "chain":
-        raise _fail(where, "kind", f'must be "chain" (default) or "reduced-arm", got {_show(kind)}')
+        raise _fail(where, "kind", f'must be "chain" (default) or "reduced-arm", got {shown(kind)}')
     data = {k: v for k, v in data.items() if k != "kind"}
     _check_table(where, "", data)
     for table in ("arm", "controller", "target", "initial", "simulation", "outputs"):
@@ -651,25 +647,6 @@ def _from_data(data: Any, p: Path | None, where: str) -> Any:
     if data.get("kind") == "reduced-arm":
         return ReducedArmScenario(data, p, _checked=True)
     return Scenario(data, p, _checked=True)
-
-
-def read_toml_text(p: Path, error: type[RkarmError], what: str) -> str:
-    """The text of a TOML file, or ``error`` naming the file and what to change (a directory, an
-    unreadable file, bytes that are not UTF-8)."""
-    if p.is_dir():
-        raise error(f"{p}: is a directory; give a {what} (.toml) inside it")
-    try:
-        raw = p.read_bytes()
-    except OSError as exc:
-        raise error(f"{p}: cannot read the {what}: {exc.strerror or exc}") from None
-    try:
-        return raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        line = raw[: exc.start].count(b"\n") + 1
-        raise error(
-            f"{p}:{line}: not UTF-8 (byte 0x{raw[exc.start]:02x} at offset {exc.start}); TOML files are UTF-8: "
-            "save the file as UTF-8"
-        ) from None
 
 
 def parse_toml(text: str, p: Path | str, error: type[RkarmError]) -> dict[str, Any]:

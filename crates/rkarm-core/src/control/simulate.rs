@@ -108,12 +108,7 @@ pub fn simulate_limited(
             return Err(CoreError::invalid("h", format!("must be a positive finite step, got {h}")));
         }
     }
-    let points = known_records(sys, (t0, t1), stepping, t_eval);
-    let bytes = points * values_per_record(sys.n()) * 8.0;
-    if bytes > max_output_bytes as f64 {
-        let what = format!("at least {points:.4e} records of a {}-link arm", sys.n());
-        return Err(output_too_large(bytes, max_output_bytes, &what, SIMULATE_REMEDIES));
-    }
+    check_output_size(sys, (t0, t1), stepping, t_eval, max_output_bytes)?;
     let mut traj = Trajectory { n: sys.n(), t_stop: t0, ..Default::default() };
     let mut limits = Limits { keep_going, max_output_bytes, since_poll: 0 };
     match sys.controller().period {
@@ -272,6 +267,25 @@ struct Limits<'a> {
     /// Records made since the torque pass last polled (counted across the
     /// segments of a sampled run, whose segments are often short).
     since_poll: usize,
+}
+
+/// The up-front output check of [`simulate_limited`]: the records a run makes
+/// at least ([`known_records`]) must fit in `max_output_bytes`. Public so that
+/// a caller that runs a simulation in pieces checks the whole run once.
+pub fn check_output_size(
+    sys: &ClosedLoop,
+    span: (f64, f64),
+    stepping: &Stepping,
+    t_eval: Option<&[f64]>,
+    max_output_bytes: u64,
+) -> Result<()> {
+    let points = known_records(sys, span, stepping, t_eval);
+    let bytes = points * values_per_record(sys.n()) * 8.0;
+    if bytes > max_output_bytes as f64 {
+        let what = format!("at least {points:.4e} records of a {}-link arm", sys.n());
+        return Err(output_too_large(bytes, max_output_bytes, &what, SIMULATE_REMEDIES));
+    }
+    Ok(())
 }
 
 /// The records a run makes at least, known before it starts: the t_eval

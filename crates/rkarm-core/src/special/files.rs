@@ -115,11 +115,6 @@ impl Keys<'_> {
     }
 }
 
-/// The family a method file declares ("explicit" when it declares none).
-pub fn family_of(table: &Table) -> &str {
-    table.get("family").and_then(Value::as_str).unwrap_or("explicit")
-}
-
 /// The families a method file may declare.
 pub const FAMILIES: &[&str] = &["explicit", "nonlinear-mean", "limiting"];
 

@@ -379,3 +379,20 @@ def test_builtin_events_run_without_python_and_match_python_events() -> None:
     assert c.status == 1 and abs(c.y[0, -1] + c.y[1, -1]) < 1e-8
     with pytest.raises(ShapeError, match="component 7"):
         rkarm.solve_ivp(sys, (0.0, 1.0), y0, events=crossing(7))
+
+
+def test_controller_presets_are_the_published_constants():
+    """The presets come from the core (PiController::PRESETS); the reference values are those printed in
+    Hairer's codes (dopri5.f: SAFE=0.9, BETA=0.04, FAC1=0.2, FAC2=10; dop853.f: SAFE=0.9, BETA=0, FAC1=0.333,
+    FAC2=6) and SciPy's own module constants for its I controller."""
+    from scipy.integrate._ivp import rk as scipy_rk
+
+    from rkarm.ivp import CONTROLLERS
+
+    scipy = (scipy_rk.SAFETY, 0.0, scipy_rk.MIN_FACTOR, scipy_rk.MAX_FACTOR)
+    assert CONTROLLERS == {
+        "hairer": (0.9, 0.04, 0.2, 10.0),
+        "hairer-dop853": (0.9, 0.0, 0.333, 6.0),
+        "scipy": scipy,
+        "I": scipy,
+    }

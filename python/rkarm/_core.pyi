@@ -8,9 +8,12 @@ from numpy.typing import NDArray
 __version__: str
 MAX_DIGITS: int
 DEFAULT_MAX_OUTPUT_BYTES: int
+#: The step-size controller presets, name -> (safety, beta, fac_min, fac_max).
+STEP_SIZE_CONTROLLERS: dict[str, tuple[float, float, float, float]]
 __all__ = [
     "DEFAULT_MAX_OUTPUT_BYTES",
     "MAX_DIGITS",
+    "STEP_SIZE_CONTROLLERS",
     "CoreClosedLoop",
     "CoreMethod",
     "CorePlanarChain",

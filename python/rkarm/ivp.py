@@ -32,14 +32,10 @@ from .systems import BuiltinSystem
 
 __all__ = ["CONTROLLERS", "DEFAULT_MAX_OUTPUT_BYTES", "OdeResult", "output_limit", "solve_ivp"]
 
-#: Step-size controller presets: (safety, beta, fac_min, fac_max). "hairer"
-#: uses dopri5.f's constants (PI, beta = 0.04), and dop853.f's for DOP853.
-CONTROLLERS: dict[str, tuple[float, float, float, float]] = {
-    "hairer": (0.9, 0.04, 0.2, 10.0),
-    "hairer-dop853": (0.9, 0.0, 0.333, 6.0),
-    "scipy": (0.9, 0.0, 0.2, 10.0),
-    "I": (0.9, 0.0, 0.2, 10.0),
-}
+#: Step-size controller presets: (safety, beta, fac_min, fac_max), the core's
+#: (``PiController::PRESETS``). "hairer" uses dopri5.f's constants (PI, beta =
+#: 0.04), and dop853.f's for DOP853; "scipy" and "I" are SciPy's I controller.
+CONTROLLERS: dict[str, tuple[float, float, float, float]] = dict(_core.STEP_SIZE_CONTROLLERS)
 
 _EPS = float(np.finfo(float).eps)
 #: The smallest rtol used (a smaller one is raised to it, with a warning).

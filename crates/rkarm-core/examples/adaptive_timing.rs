@@ -5,10 +5,9 @@
 //! that step). The figures in docs/adaptive.md come from this program:
 //!
 //!     cargo run --release -p rkarm-core --example adaptive_timing
-use rkarm_core::adaptive::{integrate_adaptive, AdaptiveOptions, AdaptiveSolution, Controller, NoEvents};
-use rkarm_core::kernel::Scheme;
+use rkarm_core::adaptive::{integrate_adaptive, AdaptiveOptions, AdaptiveSolution, NoEvents, PiController};
 use rkarm_core::registry::find;
-use rkarm_core::stepper::RkStepper;
+use rkarm_core::steppers::{Stepper, TableauStepper};
 use rkarm_core::system::{Kepler, OdeSystem};
 use rkarm_core::tableau::Tableau;
 use std::hint::black_box;
@@ -28,15 +27,28 @@ fn ns_per_run(calls: u32, mut f: impl FnMut()) -> f64 {
 }
 
 fn main() {
-    let scheme = Scheme::Tableau(Tableau::from_spec(find("DOP853").unwrap()));
+    let tab = Tableau::from_spec(find("DOP853").unwrap());
     let e = 0.6f64;
     let y0 = [1.0 - e, 0.0, 0.0, ((1.0 + e) / (1.0 - e)).sqrt()];
     let period = 2.0 * std::f64::consts::PI;
     // rtol = atol = tol and dop853.f's controller, as rkarm.solve_ivp(method="DOP853") runs it
     let run = |t1: f64, tol: f64| -> AdaptiveSolution {
-        let opts =
-            AdaptiveOptions { rtol: tol, atol: vec![tol], controller: Controller::HAIRER_DOP853, ..Default::default() };
-        integrate_adaptive(&scheme, &mut Kepler, (0.0, black_box(t1)), &y0, &opts, &mut NoEvents, &mut || true).unwrap()
+        let opts = AdaptiveOptions {
+            rtol: tol,
+            atol: vec![tol],
+            controller: PiController::HAIRER_DOP853,
+            ..Default::default()
+        };
+        integrate_adaptive(
+            TableauStepper::new(&tab, 4),
+            &mut Kepler,
+            (0.0, black_box(t1)),
+            &y0,
+            &opts,
+            &mut NoEvents,
+            &mut || true,
+        )
+        .unwrap()
     };
     for tol in [1e-5, 1e-6, 1e-7, 1e-9] {
         let s = run(period, tol);
@@ -56,12 +68,12 @@ fn main() {
     });
     println!("a run of one step (t1 = 1e-3): {:2} evaluations, {ns:4.0} ns per run", s.sol.nfev);
 
-    let mut stepper = RkStepper::new(scheme.tableau().unwrap(), 4);
+    let mut stepper = TableauStepper::new(&tab, 4);
     let (mut f0, mut y_new) = ([0.0; 4], [0.0; 4]);
     Kepler.rhs(0.0, &y0, &mut f0).unwrap();
     let ns = ns_per_run(1_000_000, || {
         stepper.set_first_stage(&f0);
-        stepper.stages(&mut Kepler, 0.0, black_box(0.1), &y0, &mut y_new).unwrap();
+        stepper.trial(&mut Kepler, 0.0, black_box(0.1), &y0, &mut y_new).unwrap();
         black_box(&y_new);
     });
     println!("the 12 stages of one DOP853 step and y_new: {ns:.0} ns");

@@ -5,9 +5,9 @@
 //!
 //!     cargo run --release -p rkarm-core --example closed_loop_timing
 use rkarm_core::control::{simulate, ClosedLoop, Controller, Law, Reference, Stepping};
-use rkarm_core::kernel::Scheme;
 use rkarm_core::models::{Algorithm, ChainWorkspace, PlanarChain};
 use rkarm_core::registry::find;
+use rkarm_core::steppers::Scheme;
 use rkarm_core::system::OdeSystem;
 use rkarm_core::tableau::Tableau;
 use std::hint::black_box;

@@ -7,8 +7,7 @@
 //! interpolation), and the uniform grid is otherwise kept.
 
 use crate::error::{CoreError, Result};
-use crate::kernel::{Counters, Kernel, Scheme};
-use crate::special::limiting::SecondDerivative;
+use crate::steppers::{Counters, Stepper};
 use crate::system::OdeSystem;
 
 /// What the integration records.
@@ -78,8 +77,6 @@ impl Solution {
 pub struct FixedOptions {
     pub h: f64,
     pub output: Output,
-    /// How limiting formulas obtain y'' (ignored by other methods).
-    pub second_derivative: SecondDerivative,
     /// The largest output (recorded times and states, 8 bytes a value) a run
     /// may make; a run that would record more is refused before its first step.
     pub max_output_bytes: u64,
@@ -87,12 +84,7 @@ pub struct FixedOptions {
 
 impl FixedOptions {
     pub fn new(h: f64, output: Output) -> Self {
-        FixedOptions {
-            h,
-            output,
-            second_derivative: SecondDerivative::Exact,
-            max_output_bytes: DEFAULT_MAX_OUTPUT_BYTES,
-        }
+        FixedOptions { h, output, max_output_bytes: DEFAULT_MAX_OUTPUT_BYTES }
     }
 }
 
@@ -258,10 +250,11 @@ pub(crate) fn validate_t_eval(ts: &[f64], (t0, t1): (f64, f64), slack: f64) -> R
     Ok(())
 }
 
-/// Integrate with fixed steps. `keep_going` is polled every few thousand steps
+/// Integrate with fixed steps of `stepper` (made for `sys.dim()` values; see
+/// [`crate::with_stepper!`]). `keep_going` is polled every few thousand steps
 /// (return false to interrupt, e.g. on Ctrl-C); the partial solution is kept.
-pub fn integrate_fixed<S: OdeSystem + ?Sized>(
-    scheme: &Scheme,
+pub fn integrate_fixed<K: Stepper, S: OdeSystem + ?Sized>(
+    mut stepper: K,
     sys: &mut S,
     (t0, t1): (f64, f64),
     y0: &[f64],
@@ -302,7 +295,6 @@ pub fn integrate_fixed<S: OdeSystem + ?Sized>(
         record(&mut sol, t0, y0);
     }
 
-    let mut stepper = Kernel::new(scheme, n, opts.second_derivative);
     let mut y = y0.to_vec();
     let mut y_new = vec![0.0; n];
     let mut t = t0;
@@ -369,11 +361,17 @@ pub fn integrate_fixed<S: OdeSystem + ?Sized>(
 mod tests {
     use super::*;
     use crate::registry::find;
+    use crate::steppers::TableauStepper;
     use crate::system::LinearSystem;
     use crate::tableau::Tableau;
 
-    fn scheme(name: &str) -> Scheme {
-        Scheme::Tableau(Tableau::from_spec(find(name).unwrap()))
+    fn scheme(name: &str) -> Tableau {
+        Tableau::from_spec(find(name).unwrap())
+    }
+
+    /// The stepper of a tableau for the scalar test problems.
+    fn one(tab: &Tableau) -> TableauStepper<'_> {
+        TableauStepper::new(tab, 1)
     }
 
     fn decay() -> LinearSystem {
@@ -384,7 +382,7 @@ mod tests {
     fn lands_on_t1_and_counts_evaluations() {
         let tab = scheme("RK4");
         let sol = integrate_fixed(
-            &tab,
+            one(&tab),
             &mut decay(),
             (0.0, 1.0),
             &[1.0],
@@ -404,7 +402,7 @@ mod tests {
     fn requested_times_are_method_values() {
         let tab = scheme("RK4");
         let every = integrate_fixed(
-            &tab,
+            one(&tab),
             &mut decay(),
             (0.0, 1.0),
             &[1.0],
@@ -413,7 +411,7 @@ mod tests {
         )
         .unwrap();
         let at = integrate_fixed(
-            &tab,
+            one(&tab),
             &mut decay(),
             (0.0, 1.0),
             &[1.0],
@@ -425,7 +423,7 @@ mod tests {
         assert_eq!(at.y[1], every.y[3]);
         assert_eq!(at.y[2], every.y[10]);
         let off = integrate_fixed(
-            &tab,
+            one(&tab),
             &mut decay(),
             (0.0, 1.0),
             &[1.0],
@@ -440,9 +438,9 @@ mod tests {
     #[test]
     fn fsal_saves_one_evaluation_per_step() {
         let tab = scheme("DOPRI5");
-        assert!(tab.tableau().unwrap().fsal);
+        assert!(tab.fsal);
         let sol = integrate_fixed(
-            &tab,
+            one(&tab),
             &mut decay(),
             (0.0, 1.0),
             &[1.0],
@@ -457,7 +455,7 @@ mod tests {
     fn backward_integration_and_bad_arguments() {
         let tab = scheme("RK4");
         let sol = integrate_fixed(
-            &tab,
+            one(&tab),
             &mut decay(),
             (1.0, 0.0),
             &[1.0],
@@ -474,7 +472,7 @@ mod tests {
             (0.0, 1.0, 0.1, f64::INFINITY),
         ] {
             assert!(integrate_fixed(
-                &tab,
+                one(&tab),
                 &mut decay(),
                 (t0, t1),
                 &[y0],
@@ -490,7 +488,7 @@ mod tests {
         let tab = scheme("RK4");
         for (span, h) in [((0.0, 1.0), 1e9), ((1.0, 0.0), 1e9), ((0.0, 1.0), 1.0), ((0.0, 1e-12), 1.0)] {
             let sol = integrate_fixed(
-                &tab,
+                one(&tab),
                 &mut decay(),
                 span,
                 &[1.0],
@@ -503,7 +501,7 @@ mod tests {
             assert!(sol.y[1] != 1.0);
         }
         let at = integrate_fixed(
-            &tab,
+            one(&tab),
             &mut decay(),
             (0.0, 1.0),
             &[1.0],
@@ -520,10 +518,10 @@ mod tests {
         let tab = scheme("RK4");
         let mut opts = FixedOptions::new(1e-3, Output::EveryStep);
         opts.max_output_bytes = 1000;
-        let e = integrate_fixed(&tab, &mut decay(), (0.0, 1.0), &[1.0], &opts, &mut || true).unwrap_err();
+        let e = integrate_fixed(one(&tab), &mut decay(), (0.0, 1.0), &[1.0], &opts, &mut || true).unwrap_err();
         assert!(e.to_string().starts_with("output: ") && e.to_string().contains("t_eval"), "{e}");
         opts.output = Output::At(vec![1.0]);
-        assert!(integrate_fixed(&tab, &mut decay(), (0.0, 1.0), &[1.0], &opts, &mut || true).is_ok());
+        assert!(integrate_fixed(one(&tab), &mut decay(), (0.0, 1.0), &[1.0], &opts, &mut || true).is_ok());
     }
 
     #[test]
@@ -531,7 +529,7 @@ mod tests {
         let tab = scheme("Euler");
         let mut sys = LinearSystem::new(vec![1e300], vec![0.0]).unwrap();
         let sol = integrate_fixed(
-            &tab,
+            one(&tab),
             &mut sys,
             (0.0, 1.0),
             &[1.0],

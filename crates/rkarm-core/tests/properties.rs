@@ -10,7 +10,7 @@ use proptest::prelude::*;
 use rkarm_core::method::RawMethod;
 use rkarm_core::number::{parse_checked, parse_exact, to_f64, MAX_DIGITS, MAX_EXPONENT};
 use rkarm_core::registry::builtin;
-use rkarm_core::stepper::RkStepper;
+use rkarm_core::steppers::{Stepper, TableauStepper};
 use rkarm_core::system::{LinearSystem, OdeSystem};
 use rkarm_core::tableau::Tableau;
 use rkarm_core::{CoreError, Result};
@@ -253,7 +253,7 @@ proptest! {
 
 /// One step of every built-in tableau.
 fn one_step<S: OdeSystem>(tab: &Tableau, sys: &mut S, t: f64, h: f64, y: &[f64]) -> Vec<f64> {
-    let mut stepper = RkStepper::new(tab, y.len());
+    let mut stepper = TableauStepper::new(tab, y.len());
     let mut out = vec![0.0; y.len()];
     stepper.step(sys, t, h, y, &mut out).unwrap();
     out

@@ -39,6 +39,11 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // the core's limits, read by the Python side rather than copied
     m.add("MAX_DIGITS", rkarm_core::number::MAX_DIGITS)?;
     m.add("DEFAULT_MAX_OUTPUT_BYTES", rkarm_core::driver::DEFAULT_MAX_OUTPUT_BYTES)?;
+    let presets = pyo3::types::PyDict::new(m.py());
+    for (name, c) in rkarm_core::adaptive::PiController::PRESETS {
+        presets.set_item(name, (c.safety, c.beta, c.fac_min, c.fac_max))?;
+    }
+    m.add("STEP_SIZE_CONTROLLERS", presets)?;
     Ok(())
 }
 

@@ -2,12 +2,12 @@
 
 use crate::errors::{guarded, to_py, SignalPoll};
 use pyo3::prelude::*;
-use rkarm_core::kernel::Scheme;
 use rkarm_core::method::{parse_table, MethodSpec, RawMethod};
 use rkarm_core::number;
 use rkarm_core::registry;
 use rkarm_core::registry::AnyMethod;
 use rkarm_core::special::files::{checked_family, parse_limiting, parse_mean, LimitingSpec, MeanSpec};
+use rkarm_core::steppers::Scheme;
 use rkarm_core::tableau::Tableau;
 use rkarm_core::BigRational;
 use rkarm_core::CoreError;

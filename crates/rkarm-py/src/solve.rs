@@ -11,12 +11,13 @@ use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyFloat, PyList, PyString, PyTuple};
 use rkarm_core::adaptive::{
-    integrate_adaptive, AdaptiveOptions, AdaptiveSolution, Controller, Estimator, Events, LinearEvent, LinearEvents,
+    integrate_adaptive, AdaptiveOptions, AdaptiveSolution, Estimator, Events, LinearEvent, LinearEvents, PiController,
 };
 use rkarm_core::dense::DenseSegments;
 use rkarm_core::driver::{integrate_fixed, FixedOptions, Output, Solution, Status, DEFAULT_MAX_OUTPUT_BYTES, FINISHED};
 use rkarm_core::special::limiting::SecondDerivative;
 use rkarm_core::system::OdeSystem;
+use rkarm_core::with_stepper;
 use rkarm_core::CoreError;
 
 pub(crate) fn states<'py>(py: Python<'py>, n: usize, flat: &[f64]) -> Bound<'py, PyArray2<f64>> {
@@ -195,16 +196,16 @@ pub fn solve_fixed<'py>(
             None => Output::EveryStep,
         };
         let tab = method.scheme.clone();
-        let opts =
-            FixedOptions { h, output, second_derivative: parse_second(py, second_derivative)?, max_output_bytes };
+        let opts = FixedOptions { h, output, max_output_bytes };
+        let (second, n) = (parse_second(py, second_derivative)?, y0.len());
         if let Ok(builtin) = fun.cast::<CoreSystem>() {
             let mut sys = builtin.get().inner.clone();
             check_dim(py, &sys, y0.len())?;
             let mut interrupt: Option<PyErr> = None;
             let sol = py
                 .detach(|| {
-                    with_concrete_system!(&mut sys, s => integrate_fixed(&tab, s, (t0, t1), &y0, &opts, &mut || {
-                        poll_signals(&mut interrupt)
+                    with_stepper!(&*tab, n, second, |k| with_concrete_system!(&mut sys, s => {
+                        integrate_fixed(k, s, (t0, t1), &y0, &opts, &mut || poll_signals(&mut interrupt))
                     }))
                 })
                 .map_err(|e| to_py(py, e))?;
@@ -215,7 +216,9 @@ pub fn solve_fixed<'py>(
         let mut sys = PyCallable::new(py, fun, args, y0.len());
         sys.derivatives = Derivatives { jac, jvp, dfdt };
         let mut keep_going = || py.check_signals().is_ok();
-        let sol = integrate_fixed(&tab, &mut sys, (t0, t1), &y0, &opts, &mut keep_going).map_err(|e| to_py(py, e))?;
+        let sol =
+            with_stepper!(&*tab, n, second, |k| integrate_fixed(k, &mut sys, (t0, t1), &y0, &opts, &mut keep_going))
+                .map_err(|e| to_py(py, e))?;
         let pending = pending_error(py, &sol, sys.error.take()).or_else(|| late_signal(py));
         let d = result_dict(py, &sol, sol.nsteps, false)?;
         d.set_item(intern!(py, "njev"), sys.jacobian_calls)?;
@@ -401,8 +404,8 @@ impl DenseSolution {
     }
 }
 
-pub(crate) fn controller_from(py: Python<'_>, spec: (f64, f64, f64, f64)) -> PyResult<Controller> {
-    let c = Controller { safety: spec.0, beta: spec.1, fac_min: spec.2, fac_max: spec.3 };
+pub(crate) fn controller_from(py: Python<'_>, spec: (f64, f64, f64, f64)) -> PyResult<PiController> {
+    let c = PiController { safety: spec.0, beta: spec.1, fac_min: spec.2, fac_max: spec.3 };
     c.validate().map_err(|e| to_py(py, e))?;
     Ok(c)
 }
@@ -497,9 +500,9 @@ pub fn solve_adaptive<'py>(
             estimator,
             t_eval: t_eval.as_ref().map(|t| t.as_array().to_vec()),
             dense_output,
-            second_derivative: parse_second(py, second_derivative)?,
             max_output_bytes,
         };
+        let (second, n) = (parse_second(py, second_derivative)?, y0.len());
         let funcs: Vec<Bound<'py, PyAny>> = events.map(|l| l.iter().collect()).unwrap_or_default();
         let k = funcs.len();
         let mut ev = PyEvents {
@@ -524,25 +527,30 @@ pub fn solve_adaptive<'py>(
                 // the whole run in Rust, the GIL released
                 let mut interrupt: Option<PyErr> = None;
                 let r = py.detach(|| {
-                    with_concrete_system!(&mut sys, s => integrate_adaptive(&tab, s, (t0, t1), &y0, &opts, &mut native, &mut || {
-                        poll_signals(&mut interrupt)
+                    with_stepper!(&*tab, n, second, |k| with_concrete_system!(&mut sys, s => {
+                        integrate_adaptive(k, s, (t0, t1), &y0, &opts, &mut native, &mut || poll_signals(&mut interrupt))
                     }))
                 });
                 (r, interrupt) // a signal after the last poll is looked for once, below
             }
             Some(mut sys) => {
                 let mut keep_going = || py.check_signals().is_ok();
-                (integrate_adaptive(&tab, &mut sys, (t0, t1), &y0, &opts, &mut ev, &mut keep_going), None)
+                let r = with_stepper!(&*tab, n, second, |k| {
+                    integrate_adaptive(k, &mut sys, (t0, t1), &y0, &opts, &mut ev, &mut keep_going)
+                });
+                (r, None)
             }
             None => {
                 let mut sys = PyCallable::new(py, fun, args, y0.len());
                 sys.derivatives = Derivatives { jac, jvp, dfdt };
                 let mut keep_going = || py.check_signals().is_ok();
-                let r = if use_native {
-                    integrate_adaptive(&tab, &mut sys, (t0, t1), &y0, &opts, &mut native, &mut keep_going)
-                } else {
-                    integrate_adaptive(&tab, &mut sys, (t0, t1), &y0, &opts, &mut ev, &mut keep_going)
-                };
+                let r = with_stepper!(&*tab, n, second, |k| {
+                    if use_native {
+                        integrate_adaptive(k, &mut sys, (t0, t1), &y0, &opts, &mut native, &mut keep_going)
+                    } else {
+                        integrate_adaptive(k, &mut sys, (t0, t1), &y0, &opts, &mut ev, &mut keep_going)
+                    }
+                });
                 njev = sys.jacobian_calls;
                 (r, sys.error.take())
             }

@@ -13,7 +13,7 @@ use super::simulate::{simulate, Stepping, Trajectory};
 use crate::driver::FixedGrid;
 use crate::driver::Status;
 use crate::error::{CoreError, Result};
-use crate::kernel::Scheme;
+use crate::steppers::Scheme;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 

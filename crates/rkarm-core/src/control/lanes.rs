@@ -28,8 +28,8 @@ use super::metrics::MetricsAccumulator;
 use super::reference::Reference;
 use super::simulate::{Stepping, RUN_FINISHED};
 use crate::driver::{interrupted_message, validate, FixedGrid, Output, Status, SAME_POINT};
-use crate::kernel::Scheme;
 use crate::models::{trig, Lanes, PlanarChain, Real};
+use crate::steppers::Scheme;
 use crate::tableau::Tableau;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -384,7 +384,7 @@ impl<const N: usize> PackRecords<N> {
 }
 
 /// The fixed-step driver's loop ([`crate::driver::integrate_fixed`] with the
-/// stepper of [`crate::stepper::RkStepper`]: the same grid, stage sums and
+/// stepper of [`crate::steppers::TableauStepper`]: the same grid, stage sums and
 /// counts) over a pack, recording every step into the metrics.
 #[inline(always)]
 fn step_pack<const N: usize, L: LinkCount>(

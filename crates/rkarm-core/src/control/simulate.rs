@@ -10,9 +10,10 @@ use crate::driver::{
     DEFAULT_MAX_OUTPUT_BYTES,
 };
 use crate::error::{CoreError, Result};
-use crate::kernel::Scheme;
 use crate::special::limiting::SecondDerivative;
+use crate::steppers::Scheme;
 use crate::system::OdeSystem;
+use crate::with_stepper;
 
 /// Fixed steps of h, or error control.
 #[derive(Debug, Clone)]
@@ -217,13 +218,16 @@ fn segment(
     };
     let (sol, naccept, nreject) = match stepping {
         Stepping::Fixed { h } => {
-            let opts = FixedOptions {
-                h: *h,
-                output,
-                second_derivative: SecondDerivative::Exact,
-                max_output_bytes: limits.max_output_bytes,
-            };
-            let sol = integrate_fixed(scheme, sys, (a, b), u, &opts, keep_going)?;
+            let opts = FixedOptions { h: *h, output, max_output_bytes: limits.max_output_bytes };
+            let n = sys.dim();
+            let sol = with_stepper!(scheme, n, SecondDerivative::Exact, |k| integrate_fixed(
+                k,
+                sys,
+                (a, b),
+                u,
+                &opts,
+                keep_going
+            ))?;
             let steps = sol.nsteps;
             (sol, steps, 0)
         }
@@ -234,7 +238,16 @@ fn segment(
                 Output::At(ts) => Some(ts),
                 Output::EveryStep => None,
             };
-            let out = integrate_adaptive(scheme, sys, (a, b), u, &o, &mut NoEvents, keep_going)?;
+            let n = sys.dim();
+            let out = with_stepper!(scheme, n, SecondDerivative::Exact, |k| integrate_adaptive(
+                k,
+                sys,
+                (a, b),
+                u,
+                &o,
+                &mut NoEvents,
+                keep_going
+            ))?;
             (out.sol, out.naccept, out.nreject)
         }
     };

@@ -4,9 +4,9 @@
 
 use super::*;
 use crate::driver::Status;
-use crate::kernel::Scheme;
 use crate::models::{ChainWorkspace, PlanarChain};
 use crate::registry::find;
+use crate::steppers::Scheme;
 use crate::tableau::Tableau;
 
 fn rk4() -> Scheme {

@@ -50,19 +50,6 @@ impl LimitingScheme {
     }
 }
 
-pub struct LimitingStepper<'s> {
-    scheme: &'s LimitingScheme,
-    mode: SecondDerivative,
-    f: Vec<Vec<f64>>,
-    f2: Vec<f64>,
-    stage: Vec<f64>,
-    probe: Vec<f64>,
-    first_ready: bool,
-    pub nfev: u64,
-    /// Evaluations of x'' (exact, or one difference quotient each).
-    pub n_second: u64,
-}
-
 /// x'' at (t, y) given f = f(t, y), by the chosen route.
 pub fn second_derivative<S: OdeSystem + ?Sized>(
     sys: &mut S,
@@ -110,83 +97,5 @@ pub fn second_derivative<S: OdeSystem + ?Sized>(
             }
             Ok(2)
         }
-    }
-}
-
-impl<'s> LimitingStepper<'s> {
-    pub fn new(scheme: &'s LimitingScheme, n: usize, mode: SecondDerivative) -> Self {
-        LimitingStepper {
-            scheme,
-            mode,
-            f: vec![vec![0.0; n]; scheme.stages()],
-            f2: vec![0.0; n],
-            stage: vec![0.0; n],
-            probe: vec![0.0; n],
-            first_ready: false,
-            nfev: 0,
-            n_second: 0,
-        }
-    }
-
-    pub fn set_first_stage(&mut self, f: &[f64]) {
-        self.f[0].copy_from_slice(f);
-        self.first_ready = true;
-    }
-
-    pub fn reset(&mut self) {
-        self.first_ready = false;
-    }
-
-    pub fn step<S: OdeSystem + ?Sized>(
-        &mut self,
-        sys: &mut S,
-        t: f64,
-        h: f64,
-        y: &[f64],
-        y_new: &mut [f64],
-    ) -> Result<()> {
-        let sc = self.scheme;
-        if !self.first_ready {
-            sys.rhs(t, y, &mut self.f[0])?;
-            self.nfev += 1;
-        }
-        self.first_ready = false;
-        let extra =
-            second_derivative(sys, self.mode, (t, y, &self.f[0]), &mut self.probe, &mut self.stage, &mut self.f2)?;
-        self.nfev += extra;
-        self.n_second += 1;
-        for i in 1..sc.stages() {
-            self.stage.copy_from_slice(y);
-            for (j, &aij) in sc.a[i].iter().enumerate() {
-                if aij != 0.0 {
-                    for (x, fj) in self.stage.iter_mut().zip(&self.f[j]) {
-                        *x += h * aij * fj;
-                    }
-                }
-            }
-            let ha2 = h * h * sc.alpha[i];
-            if ha2 != 0.0 {
-                for (x, g) in self.stage.iter_mut().zip(&self.f2) {
-                    *x += ha2 * g;
-                }
-            }
-            let (_, rest) = self.f.split_at_mut(i);
-            sys.rhs(t + sc.c[i] * h, &self.stage, &mut rest[0])?;
-            self.nfev += 1;
-        }
-        y_new.copy_from_slice(y);
-        for (j, &bj) in sc.b.iter().enumerate() {
-            if bj != 0.0 {
-                for (x, fj) in y_new.iter_mut().zip(&self.f[j]) {
-                    *x += h * bj * fj;
-                }
-            }
-        }
-        if sc.beta2 != 0.0 {
-            for (x, g) in y_new.iter_mut().zip(&self.f2) {
-                *x += h * h * sc.beta2 * g;
-            }
-        }
-        Ok(())
     }
 }

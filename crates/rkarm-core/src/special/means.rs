@@ -9,13 +9,12 @@
 //! taken of |ab| (or of the sum of squares) and given the common sign of a and
 //! b. The guard ("sign" rule, docs/nonlinear-means.md): for every mean but the
 //! arithmetic one, a pair of slopes of opposite signs (a b < 0) uses (a + b)/2
-//! instead, and the replacement is counted (`MeanStepper::fallbacks`); a = b = 0
+//! instead, and the replacement is counted (`crate::steppers::MeanStepper`'s `mean_fallbacks`); a = b = 0
 //! gives 0. Every value is then between a and b. (A rule that fell back only
 //! where a + b = 0 would let the harmonic-type means return values far outside
 //! [a, b] for slopes of opposite signs, e.g. HM(-0.0124, 0.0126) = -1.41.)
 
 use crate::error::{CoreError, Result};
-use crate::system::OdeSystem;
 
 /// The mean applied to neighbouring slopes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -100,93 +99,6 @@ impl MeanScheme {
             return Err(CoreError::invalid("a", "coefficients must be finite"));
         }
         Ok(MeanScheme { name: name.to_string(), mean, a, order })
-    }
-}
-
-/// Steps a [`MeanScheme`]; work arrays allocated once.
-pub struct MeanStepper<'s> {
-    scheme: &'s MeanScheme,
-    k: [Vec<f64>; 4],
-    stage: Vec<f64>,
-    first_ready: bool,
-    pub nfev: u64,
-    /// Pairs of slopes where the guard used the arithmetic mean.
-    pub fallbacks: u64,
-}
-
-impl<'s> MeanStepper<'s> {
-    pub fn new(scheme: &'s MeanScheme, n: usize) -> Self {
-        MeanStepper {
-            scheme,
-            k: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],
-            stage: vec![0.0; n],
-            first_ready: false,
-            nfev: 0,
-            fallbacks: 0,
-        }
-    }
-
-    pub fn set_first_stage(&mut self, f: &[f64]) {
-        self.k[0].copy_from_slice(f);
-        self.first_ready = true;
-    }
-
-    pub fn reset(&mut self) {
-        self.first_ready = false;
-    }
-
-    fn eval<S: OdeSystem + ?Sized>(
-        &mut self,
-        sys: &mut S,
-        i: usize,
-        t: f64,
-        h: f64,
-        y: &[f64],
-        w: &[f64],
-    ) -> Result<()> {
-        self.stage.copy_from_slice(y);
-        let mut c = 0.0;
-        for (j, &wj) in w.iter().enumerate() {
-            c += wj;
-            if wj != 0.0 {
-                for (x, kj) in self.stage.iter_mut().zip(&self.k[j]) {
-                    *x += h * wj * kj;
-                }
-            }
-        }
-        sys.rhs(t + c * h, &self.stage, &mut self.k[i])?;
-        self.nfev += 1;
-        Ok(())
-    }
-
-    pub fn step<S: OdeSystem + ?Sized>(
-        &mut self,
-        sys: &mut S,
-        t: f64,
-        h: f64,
-        y: &[f64],
-        y_new: &mut [f64],
-    ) -> Result<()> {
-        let a = self.scheme.a;
-        if !self.first_ready {
-            sys.rhs(t, y, &mut self.k[0])?;
-            self.nfev += 1;
-        }
-        self.first_ready = false;
-        self.eval(sys, 1, t, h, y, &[a[0]])?;
-        self.eval(sys, 2, t, h, y, &[a[1], a[2]])?;
-        self.eval(sys, 3, t, h, y, &[a[3], a[4], a[5]])?;
-        let mean = self.scheme.mean;
-        for (r, out) in y_new.iter_mut().enumerate() {
-            let mut acc = 0.0;
-            for i in 0..3 {
-                let (m, guarded) = mean.apply(self.k[i][r], self.k[i + 1][r]);
-                acc += m;
-                self.fallbacks += u64::from(guarded);
-            }
-            *out = y[r] + h / 3.0 * acc;
-        }
-        Ok(())
     }
 }
 

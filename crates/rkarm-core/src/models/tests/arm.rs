@@ -35,10 +35,10 @@ fn crate_driver_with_rk4_matches_a_hand_written_rk4() {
     let (theta, dtheta, tau) = random_state(&mut rng, n);
     let y0 = [theta, dtheta].concat();
     let (h, steps) = (0.01, 100);
-    let tab = crate::kernel::Scheme::Tableau(Tableau::from_spec(find("RK4").unwrap()));
+    let tab = Tableau::from_spec(find("RK4").unwrap());
     let mut arm = FreeArm::new(chain.clone(), tau.clone()).unwrap();
     let sol = integrate_fixed(
-        &tab,
+        crate::steppers::TableauStepper::new(&tab, 2 * n),
         &mut arm,
         (0.0, h * steps as f64),
         &y0,

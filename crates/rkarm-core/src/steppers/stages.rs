@@ -39,7 +39,8 @@ impl Stages {
     }
 
     /// k_i = f(t_stage, y + h sum_{j < w.len()} w_j k_j), w over earlier stages.
-    #[inline]
+    /// (Always inlined, as `eval_with`: a call per stage shows in the step's cost.)
+    #[inline(always)]
     pub fn eval<S: OdeSystem + ?Sized>(
         &mut self,
         sys: &mut S,
@@ -51,8 +52,8 @@ impl Stages {
     }
 
     /// k_i = f(t_stage, state), the stage state written by `fill(state, k)`
-    /// from the stages before i (`k` holds exactly those).
-    #[inline]
+    /// from the stage derivatives k (it may read only those before i).
+    #[inline(always)]
     pub fn eval_with<S: OdeSystem + ?Sized>(
         &mut self,
         sys: &mut S,
@@ -62,9 +63,8 @@ impl Stages {
     ) -> Result<()> {
         let n = self.n;
         let (k, state) = self.k.split_at_mut(self.state_at);
-        let (done, rest) = k.split_at_mut(i * n);
-        fill(state, done);
-        sys.rhs(t_stage, state, &mut rest[..n])?;
+        fill(state, k);
+        sys.rhs(t_stage, state, &mut k[i * n..(i + 1) * n])?;
         self.nfev += 1;
         Ok(())
     }

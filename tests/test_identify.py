@@ -54,14 +54,14 @@ def test_sliding_mode_scenario_keys() -> None:
     for key in ("kd", "ki"):
         smc = "\n".join(line for line in smc.splitlines() if not line.startswith(f"{key} ="))
     sc = rkarm.scenarios.Scenario(__import__("tomllib").loads(smc))
-    rkarm.scenarios._validate("smc.toml", sc.data)
+    rkarm.scenarios.schema.validate("smc.toml", sc.data)
     c = sc.controller
     assert isinstance(c, SlidingMode) and c.lam == 5.0 and c.phi == 0.05
     # inside the layer the loop has the rate k / phi = 400 1/s: RK4 needs h k / phi < 2.78
     tr = rkarm.simulate(sc.with_overrides({"simulation.t_span": [0.0, 10.0], "simulation.h": 1e-3}))
     assert np.max(np.abs(tr.error[-1])) < 1e-3
     with pytest.raises(rkarm.scenarios.ScenarioError, match="does not belong to the law 'sliding-mode'"):
-        rkarm.scenarios._validate("x.toml", {**sc.data, "controller": {**sc.data["controller"], "kp": 1.0}})
+        rkarm.scenarios.schema.validate("x.toml", {**sc.data, "controller": {**sc.data["controller"], "kp": 1.0}})
 
 
 # --- identification -----------------------------------------------------------------------

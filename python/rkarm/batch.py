@@ -32,7 +32,8 @@ from ._checks import shown
 from .errors import Interrupted, InvalidArgumentError
 from .methods import Method
 from .methods import method as find_method
-from .scenarios import Scenario, ScenarioError, _fits
+from .scenarios import Scenario, ScenarioError
+from .scenarios.schema import fits
 from .simulation import METRIC_NAMES, adaptive_spec, scenario_stepping
 
 __all__ = ["BatchResult", "simulate_batch"]
@@ -316,7 +317,7 @@ def _gain_runs(base: Scenario, overrides: Any, runs: list[dict[str, Any]]) -> _R
 def _gain_table(values: list[Any], n: int) -> NDArray[np.float64] | None:
     """Per-run gains, each a number or n numbers (as a scenario file gives them), as a finite (runs, n)
     array; None if any run's value is not of that form."""
-    if not all(_fits("gains", v) and (not isinstance(v, list) or len(v) == n) for v in values):
+    if not all(fits("gains", v) and (not isinstance(v, list) or len(v) == n) for v in values):
         return None
     a = np.array([v if isinstance(v, list) else [v] * n for v in values], dtype=np.float64)
     return a if np.isfinite(a).all() else None

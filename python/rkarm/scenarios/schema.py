@@ -1,0 +1,321 @@
+"""The scenario schema: every table and key with its form, and the checks of a scenario's values (a file, a
+dict, or a scenario after overrides), each error naming the file, the key and the expected form."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from .._checks import shown
+from ..control import LAWS
+from ..errors import InvalidArgumentError, UnknownMethodError
+from ..methods import method
+from .files import dotted_key
+
+#: The most records ``simulation.output_step`` may ask for (the list of times is made in Python).
+MAX_RECORDS = 10_000_000
+
+
+class ScenarioError(InvalidArgumentError):
+    """A scenario file is malformed: the message names the file, the key and the expected form.
+
+    ``key`` is the dotted key at fault (None when the file as a whole is), so that
+    :func:`load_scenario` can add the line it is on."""
+
+    def __init__(self, message: str, key: str | None = None) -> None:
+        super().__init__(message)
+        self.key = key
+
+
+def _fail(where: str, key: str, text: str) -> ScenarioError:
+    """The error for one key: ``<where>: key '<key>' <text>``."""
+    return ScenarioError(f"{where}: key '{key}' {text}", key)
+
+
+# key -> (expected form, required); tables are checked one by one
+_SCHEMA: dict[str, dict[str, tuple[str, bool]]] = {
+    "": {
+        "name": ("str", True),
+        "title": ("str", False),
+        "source": ("str", False),
+        "notes": ("str", False),
+        "arm": ("table", True),
+        "controller": ("table", True),
+        "target": ("table", True),
+        "initial": ("table", True),
+        "simulation": ("table", True),
+        "outputs": ("table", False),
+    },
+    "arm": {"masses": ("vector", True), "lengths": ("vector", True), "gravity": ("number", False)},
+    "controller": {
+        "law": ("str", True),
+        "kp": ("gains", False),
+        "kd": ("gains", False),
+        "ki": ("gains", False),
+        "lambda": ("gains", False),
+        "k": ("gains", False),
+        "phi": ("gains", False),
+        "torque_limit": ("gains", False),
+        "period": ("number", False),
+        "model": ("table", False),
+    },
+    "controller.model": {"masses": ("vector", True), "lengths": ("vector", True), "gravity": ("number", False)},
+    "target": {
+        "theta": ("vector", True),
+        "path": ("str", False),
+        "duration": ("number", False),
+        "start": ("number", False),
+    },
+    "initial": {"theta": ("vector", True), "dtheta": ("vector", False), "integral": ("vector", False)},
+    "simulation": {
+        "t_span": ("vector", True),
+        "method": ("str", False),
+        "h": ("number", False),
+        "rtol": ("number", False),
+        "atol": ("number", False),
+        "output_step": ("number", False),
+    },
+    "outputs": {"figures": ("bool", False), "animation": ("bool", False), "format": ("str", False)},
+}
+
+#: ``kind = "reduced-arm"``: the papers' linear model (rkarm.models.LinearArm), no controller.
+_REDUCED_SCHEMA: dict[str, dict[str, tuple[str, bool]]] = {
+    "": {
+        "name": ("str", True),
+        "kind": ("str", True),
+        "title": ("str", False),
+        "source": ("str", False),
+        "notes": ("str", False),
+        "arm": ("table", True),
+        "initial": ("table", True),
+        "simulation": ("table", True),
+        "outputs": ("table", False),
+    },
+    "arm": {k: ("number", k not in ("T1", "T2")) for k in ("A10", "A11", "B10", "A20", "A21", "B20", "T1", "T2")},
+    "initial": {"e": ("vector", True)},
+    "simulation": _SCHEMA["simulation"],
+    "outputs": _SCHEMA["outputs"],
+}
+
+_FORMS = {
+    "str": "a string",
+    "table": "a table ([section])",
+    "vector": "a list of numbers",
+    "gains": "a number or a list of numbers (one per joint)",
+    "number": "a number",
+    "bool": "true or false",
+}
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def fits(form: str, v: Any) -> bool:
+    if form == "str":
+        return isinstance(v, str)
+    if form == "table":
+        return isinstance(v, dict)
+    if form == "bool":
+        return isinstance(v, bool)
+    if form == "number":
+        return _is_number(v)
+    if form == "vector":
+        return isinstance(v, list) and all(_is_number(x) for x in v)
+    if form == "gains":
+        return _is_number(v) or (isinstance(v, list) and all(_is_number(x) for x in v))
+    raise AssertionError(form)
+
+
+def _check_table(
+    where: str, table: str, data: dict[str, Any], schemas: dict[str, dict[str, tuple[str, bool]]] = _SCHEMA
+) -> None:
+    schema = schemas[table]
+    for key in data:
+        if key not in schema:
+            known, full = ", ".join(sorted(schema)), dotted_key(table, key)
+            raise ScenarioError(f"{where}: unknown key '{full}'; the keys of this table are: {known}", full)
+    for key, (form, required) in schema.items():
+        full = dotted_key(table, key)
+        if key not in data:
+            if required:
+                raise ScenarioError(f"{where}: missing key '{full}' ({_FORMS[form]})", table or None)
+            continue
+        if not fits(form, data[key]):
+            raise _fail(where, full, f"must be {_FORMS[form]}, got {shown(data[key])}")
+
+
+def _finite(x: Any) -> bool:
+    return math.isfinite(x)
+
+
+def _positive(x: Any) -> bool:
+    return math.isfinite(x) and x > 0
+
+
+def _check_entries(where: str, key: str, v: Any, ok: Any, what: str) -> None:
+    """Each entry of a number or list ``v`` must pass ``ok`` (``what`` says what passes)."""
+    for i, x in enumerate(v if isinstance(v, list) else [v]):
+        if not ok(x):
+            if isinstance(v, list):
+                raise ScenarioError(f"{where}: key '{key}': entry {i} is {x!r}; entries must be {what}", key)
+            raise _fail(where, key, f"is {x!r}; entries must be {what}")
+
+
+def _check_arm(where: str, table: str, arm: dict[str, Any]) -> None:
+    """Masses and lengths finite and > 0 (a massless or zero-length link makes M singular), g finite."""
+    for key in ("masses", "lengths"):
+        _check_entries(where, f"{table}.{key}", arm[key], _positive, "finite and > 0")
+    if not arm["masses"]:
+        raise _fail(where, f"{table}.masses", "must have at least one entry (one per link)")
+    if "gravity" in arm and not _finite(arm["gravity"]):
+        raise _fail(where, f"{table}.gravity", f"must be a finite number (m/s^2), got {arm['gravity']!r}")
+
+
+def _check_controller_values(where: str, c: dict[str, Any]) -> None:
+    """The core's rules (control/law.rs), checked at load so that a bad file fails before a run."""
+    for key in ("kp", "kd", "ki", "lambda", "k"):
+        if key in c:
+            _check_entries(where, f"controller.{key}", c[key], _finite, "finite")
+    if "phi" in c:
+        _check_entries(where, "controller.phi", c["phi"], lambda x: _finite(x) and x >= 0, ">= 0 (0: sign function)")
+    if "torque_limit" in c:
+        _check_entries(where, "controller.torque_limit", c["torque_limit"], lambda x: x > 0, "> 0 (inf: no limit)")
+    if "period" in c and not _positive(c["period"]):
+        raise _fail(where, "controller.period", f"must be a finite time > 0 (s), got {c['period']!r}")
+    if "model" in c:
+        _check_arm(where, "controller.model", c["model"])
+
+
+def _check_state_values(where: str, data: dict[str, Any]) -> None:
+    _check_entries(where, "target.theta", data["target"]["theta"], _finite, "finite (rad)")
+    for k in ("theta", "dtheta", "integral"):
+        if k in data["initial"]:
+            _check_entries(where, f"initial.{k}", data["initial"][k], _finite, "finite")
+    target = data["target"]
+    if "duration" in target and not _positive(target["duration"]):
+        raise _fail(where, "target.duration", f"must be a finite time > 0 (s), got {target['duration']!r}")
+    if "start" in target and not _finite(target["start"]):
+        raise _fail(where, "target.start", f"must be a finite time (s), got {target['start']!r}")
+
+
+def _validate_simulation(where: str, sim: dict[str, Any]) -> None:
+    span = sim["t_span"]
+    if len(span) != 2 or not all(_finite(t) for t in span) or not span[1] > span[0]:
+        raise _fail(where, "simulation.t_span", f"must be [t0, t1], finite, with t1 > t0 (s), got {shown(span)}")
+    if "h" in sim and ("rtol" in sim or "atol" in sim):
+        raise ScenarioError(
+            f"{where}: keys 'simulation.h' and 'simulation.rtol'/'atol' exclude each other; keep h (fixed steps) "
+            "or rtol/atol (error control)",
+            "simulation.h",
+        )
+    for key in ("h", "rtol", "atol", "output_step"):
+        if key in sim and not _positive(sim[key]):
+            raise _fail(where, f"simulation.{key}", f"must be a finite number > 0, got {sim[key]!r}")
+    if "output_step" in sim and (span[1] - span[0]) / sim["output_step"] > MAX_RECORDS:
+        count = (span[1] - span[0]) / sim["output_step"]
+        raise _fail(
+            where,
+            "simulation.output_step",
+            f"is {sim['output_step']!r}: {count:.3g} records over the time span {shown(span)}, more than "
+            f"{MAX_RECORDS}; give a larger output step (or none: a record per step)",
+        )
+    if "method" in sim:
+        try:
+            method(sim["method"])
+        except UnknownMethodError as exc:
+            raise ScenarioError(
+                f"{where}: key 'simulation.method': {exc} (`rkarm methods` lists them)", "simulation.method"
+            ) from None
+
+
+def _validate_reduced(where: str, data: dict[str, Any]) -> None:
+    for table in ("", "arm", "initial", "simulation", "outputs"):
+        if table == "" or table in data:
+            _check_table(where, table, data if table == "" else data[table], _REDUCED_SCHEMA)
+    for key, v in data["arm"].items():
+        if not _finite(v):
+            raise _fail(where, f"arm.{key}", f"must be a finite number, got {v!r}")
+    if len(data["initial"]["e"]) != 4:
+        raise _fail(where, "initial.e", "must have 4 entries (e1, e2, e3, e4)")
+    _check_entries(where, "initial.e", data["initial"]["e"], _finite, "finite")
+    _validate_simulation(where, data["simulation"])
+    _check_outputs(where, data)
+
+
+def _check_outputs(where: str, data: dict[str, Any]) -> None:
+    fmt = data.get("outputs", {}).get("format", "csv")
+    if fmt not in ("csv", "parquet"):
+        raise _fail(where, "outputs.format", f'must be "csv" or "parquet", got {fmt!r}')
+
+
+def _check_lengths(where: str, data: dict[str, Any]) -> None:
+    n = len(data["arm"]["masses"])
+    vectors = [("arm.lengths", data["arm"]["lengths"]), ("target.theta", data["target"]["theta"])]
+    vectors += [(f"initial.{k}", data["initial"][k]) for k in ("theta", "dtheta", "integral") if k in data["initial"]]
+    for k in ("kp", "kd", "ki", "lambda", "k", "phi", "torque_limit"):
+        if isinstance(data["controller"].get(k), list):
+            vectors.append((f"controller.{k}", data["controller"][k]))
+    model = data["controller"].get("model")
+    if model is not None:
+        vectors += [("controller.model.masses", model["masses"]), ("controller.model.lengths", model["lengths"])]
+    for key, v in vectors:
+        if len(v) != n:
+            raise _fail(where, key, f"has {len(v)} entries; the arm has {n} links (arm.masses): give {n}")
+
+
+def _check_law(where: str, c: dict[str, Any]) -> None:
+    law = c["law"]
+    if law not in LAWS:
+        raise _fail(where, "controller.law", f"must be one of {', '.join(sorted(LAWS))}; got {law!r}")
+    needed, foreign = (("lambda", "k", "phi"), ("kp", "kd", "ki")) if law == "sliding-mode" else (("kp", "kd"), ())
+    for key in needed:
+        if key not in c:
+            raise ScenarioError(
+                f"{where}: missing key 'controller.{key}' (a number or a list), needed by {law!r}", "controller"
+            )
+    for key in (*foreign, *(("lambda", "k", "phi") if law != "sliding-mode" else ())):
+        if key in c:
+            raise _fail(where, f"controller.{key}", f"does not belong to the law {law!r}; its gains are {needed}")
+    if law == "pd-gravity" and "ki" in c:
+        raise _fail(where, "controller.ki", "is not allowed: the law 'pd-gravity' has no integral gain; use 'pid'")
+
+
+def validate(where: str, data: Any, changed: set[str] | None = None) -> None:
+    """Raise ScenarioError unless ``data`` is a valid scenario. With ``changed``, the tables of a
+    validated scenario that were overridden: the others keep their checked forms, so only these
+    tables are checked key by key (the cross-table checks always run)."""
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{where}: a scenario must be a table of keys (a dict), got {type(data).__name__}")
+    kind = data.get("kind", "chain")
+    if kind == "reduced-arm":
+        _validate_reduced(where, data)
+        return
+    if kind != "chain":
+        raise _fail(where, "kind", f'must be "chain" (default) or "reduced-arm", got {shown(kind)}')
+    data = {k: v for k, v in data.items() if k != "kind"}
+    _check_table(where, "", data)
+    for table in ("arm", "controller", "target", "initial", "simulation", "outputs"):
+        if table in data and (changed is None or table in changed):
+            _check_table(where, table, data[table])
+    if "model" in data["controller"] and (changed is None or "controller" in changed):
+        _check_table(where, "controller.model", data["controller"]["model"])
+    _check_lengths(where, data)
+    _check_law(where, data["controller"])
+    if changed is None or "arm" in changed:
+        _check_arm(where, "arm", data["arm"])
+    if changed is None or "controller" in changed:
+        _check_controller_values(where, data["controller"])
+    if changed is None or "target" in changed or "initial" in changed:
+        _check_state_values(where, data)
+    if changed is None or "simulation" in changed:
+        _validate_simulation(where, data["simulation"])
+    target = data["target"]
+    if "path" in target:
+        if target["path"] != "quintic":
+            raise _fail(where, "target.path", f'must be "quintic" (or absent for a set point), got {target["path"]!r}')
+        if "duration" not in target:
+            raise ScenarioError(
+                f"{where}: missing key 'target.duration' (a number > 0), needed by the quintic path", "target"
+            )
+    _check_outputs(where, data)

@@ -197,7 +197,7 @@ pub fn solve_fixed<'py>(
         };
         let tab = method.scheme.clone();
         let opts = FixedOptions { h, output, max_output_bytes };
-        let (second, n) = (parse_second(py, second_derivative)?, y0.len());
+        let (second, n) = (second_derivative.parse::<SecondDerivative>().map_err(|e| to_py(py, e))?, y0.len());
         if let Ok(builtin) = fun.cast::<CoreSystem>() {
             let mut sys = builtin.get().inner.clone();
             check_dim(py, &sys, y0.len())?;
@@ -233,34 +233,6 @@ fn check_dim(py: Python<'_>, sys: &Builtin, n: usize) -> PyResult<()> {
         return Ok(());
     }
     Err(rkarm_error(py, "ShapeError", format!("y0 has {n} components but the system has dimension {}", sys.dim())))
-}
-
-/// "exact", "forward", "central" (optionally "forward:1e-7" with an increment).
-fn parse_second(py: Python<'_>, spec: &str) -> PyResult<SecondDerivative> {
-    let (kind, delta) = match spec.split_once(':') {
-        Some((k, d)) => (k, Some(d.parse::<f64>().ok().filter(|x| x.is_finite() && *x > 0.0))),
-        None => (spec, None),
-    };
-    let bad = || {
-        rkarm_error(
-            py,
-            "InvalidArgumentError",
-            format!(
-                "second_derivative: '{spec}' is not 'exact', 'forward', 'central' (or 'forward:DELTA' with DELTA > 0)"
-            ),
-        )
-    };
-    match (kind, delta) {
-        (_, Some(None)) => Err(bad()),
-        ("exact", None) => Ok(SecondDerivative::Exact),
-        ("forward", d) => {
-            Ok(SecondDerivative::Forward { delta: d.flatten().unwrap_or(SecondDerivative::FORWARD_DELTA) })
-        }
-        ("central", d) => {
-            Ok(SecondDerivative::Central { delta: d.flatten().unwrap_or(SecondDerivative::CENTRAL_DELTA) })
-        }
-        _ => Err(bad()),
-    }
 }
 
 fn pending_error(py: Python<'_>, sol: &Solution, from_fun: Option<PyErr>) -> Option<PyErr> {
@@ -477,18 +449,7 @@ pub fn solve_adaptive<'py>(
         if native.0.iter().any(|e| e.c.len() != y0.len()) {
             return Err(rkarm_error(py, "ShapeError", "a linear event's coefficients must match y0".to_string()));
         }
-        let estimator = match estimator {
-            "auto" => Estimator::Auto,
-            "doubling" => Estimator::StepDoubling { extrapolate: false },
-            "doubling-extrapolate" => Estimator::StepDoubling { extrapolate: true },
-            other => {
-                return Err(rkarm_error(
-                    py,
-                    "InvalidArgumentError",
-                    format!("error_estimate: '{other}' is not one of 'auto', 'doubling', 'doubling-extrapolate'"),
-                ))
-            }
-        };
+        let estimator: Estimator = estimator.parse().map_err(|e| to_py(py, e))?;
         let opts = AdaptiveOptions {
             rtol,
             atol: tolerance_vec(atol)?,
@@ -502,7 +463,7 @@ pub fn solve_adaptive<'py>(
             dense_output,
             max_output_bytes,
         };
-        let (second, n) = (parse_second(py, second_derivative)?, y0.len());
+        let (second, n) = (second_derivative.parse::<SecondDerivative>().map_err(|e| to_py(py, e))?, y0.len());
         let funcs: Vec<Bound<'py, PyAny>> = events.map(|l| l.iter().collect()).unwrap_or_default();
         let k = funcs.len();
         let mut ev = PyEvents {

@@ -41,6 +41,23 @@ pub enum Estimator {
     StepDoubling { extrapolate: bool },
 }
 
+/// "auto", "doubling" or "doubling-extrapolate".
+impl std::str::FromStr for Estimator {
+    type Err = CoreError;
+
+    fn from_str(name: &str) -> Result<Estimator> {
+        match name {
+            "auto" => Ok(Estimator::Auto),
+            "doubling" => Ok(Estimator::StepDoubling { extrapolate: false }),
+            "doubling-extrapolate" => Ok(Estimator::StepDoubling { extrapolate: true }),
+            other => Err(CoreError::invalid(
+                "error_estimate",
+                format!("'{other}' is not one of 'auto', 'doubling', 'doubling-extrapolate'"),
+            )),
+        }
+    }
+}
+
 /// Everything the adaptive driver needs besides the method and the system.
 #[derive(Debug, Clone)]
 pub struct AdaptiveOptions {

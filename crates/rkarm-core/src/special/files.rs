@@ -152,9 +152,8 @@ pub fn parse_mean(table: &Table, origin: &str) -> Result<MeanSpec> {
         "notes",
     ])?;
     let mean_name = k.str("mean")?;
-    let mean = Mean::parse(&mean_name).ok_or_else(|| {
-        k.err("mean", format!("'{mean_name}' is not one of arithmetic, geometric, harmonic, centroidal, heronian, contraharmonic, rms"))
-    })?;
+    let mean: Mean =
+        mean_name.parse().map_err(|_| k.err("mean", format!("'{mean_name}' is not one of {}", Mean::NAMES)))?;
     let a = k.numbers("a")?;
     if a.len() != 6 {
         return Err(k.err("a", format!("expected the six coefficients a1..a6, found {}", a.len())));

@@ -30,6 +30,35 @@ impl SecondDerivative {
     pub const CENTRAL_DELTA: f64 = 6.055_454_452_393_343e-6;
 }
 
+/// "exact", "forward", "central", or "forward:DELTA" / "central:DELTA" with an increment DELTA > 0.
+impl std::str::FromStr for SecondDerivative {
+    type Err = CoreError;
+
+    fn from_str(spec: &str) -> Result<SecondDerivative> {
+        let (kind, delta) = match spec.split_once(':') {
+            Some((k, d)) => (k, Some(d.parse::<f64>().ok().filter(|x| x.is_finite() && *x > 0.0))),
+            None => (spec, None),
+        };
+        let bad = || {
+            CoreError::invalid(
+                "second_derivative",
+                format!("'{spec}' is not 'exact', 'forward', 'central' (or 'forward:DELTA' with DELTA > 0)"),
+            )
+        };
+        match (kind, delta) {
+            (_, Some(None)) => Err(bad()),
+            ("exact", None) => Ok(SecondDerivative::Exact),
+            ("forward", d) => {
+                Ok(SecondDerivative::Forward { delta: d.flatten().unwrap_or(SecondDerivative::FORWARD_DELTA) })
+            }
+            ("central", d) => {
+                Ok(SecondDerivative::Central { delta: d.flatten().unwrap_or(SecondDerivative::CENTRAL_DELTA) })
+            }
+            _ => Err(bad()),
+        }
+    }
+}
+
 /// A limiting formula in floating point.
 #[derive(Debug, Clone)]
 pub struct LimitingScheme {
@@ -96,6 +125,23 @@ pub fn second_derivative<S: OdeSystem + ?Sized>(
                 *o = (*o - w) / (2.0 * d);
             }
             Ok(2)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn second_derivative_sources_parse() {
+        let parse = |s: &str| s.parse::<SecondDerivative>();
+        assert_eq!(parse("exact").unwrap(), SecondDerivative::Exact);
+        assert_eq!(parse("forward:1e-7").unwrap(), SecondDerivative::Forward { delta: 1e-7 });
+        assert_eq!(parse("central").unwrap(), SecondDerivative::Central { delta: SecondDerivative::CENTRAL_DELTA });
+        for bad in ["sideways", "exact:1e-7", "forward:-1", "forward:nan", "central:"] {
+            let e = parse(bad).unwrap_err().to_string();
+            assert!(e.starts_with(&format!("second_derivative: '{bad}' is not 'exact'")), "{e}");
         }
     }
 }

@@ -28,9 +28,12 @@ pub enum Mean {
     RootMeanSquare,
 }
 
-impl Mean {
-    pub fn parse(name: &str) -> Option<Mean> {
-        Some(match name.trim().to_lowercase().as_str() {
+/// A mean's name or short name (case and surrounding blanks ignored).
+impl std::str::FromStr for Mean {
+    type Err = CoreError;
+
+    fn from_str(name: &str) -> Result<Mean> {
+        Ok(match name.trim().to_lowercase().as_str() {
             "arithmetic" | "am" => Mean::Arithmetic,
             "geometric" | "gm" => Mean::Geometric,
             "harmonic" | "hm" => Mean::Harmonic,
@@ -38,9 +41,14 @@ impl Mean {
             "heronian" | "hem" => Mean::Heronian,
             "contraharmonic" | "com" => Mean::Contraharmonic,
             "rms" | "root-mean-square" => Mean::RootMeanSquare,
-            _ => return None,
+            _ => return Err(CoreError::invalid("mean", format!("'{name}' is not one of {}", Mean::NAMES))),
         })
     }
+}
+
+impl Mean {
+    /// The names [`Mean`]'s `from_str` takes (each also by its short name: am, gm, hm, cem, hem, com).
+    pub const NAMES: &'static str = "arithmetic, geometric, harmonic, centroidal, heronian, contraharmonic, rms";
 
     pub fn name(&self) -> &'static str {
         match self {
@@ -144,5 +152,13 @@ mod tests {
         assert_eq!(Mean::Arithmetic.apply(-1.0, 3.0), (1.0, false));
         // one slope zero: defined, no fallback
         assert_eq!(Mean::Geometric.apply(0.0, 4.0), (0.0, false));
+    }
+
+    #[test]
+    fn means_parse_by_name_and_short_name() {
+        assert_eq!(" CeM ".parse::<Mean>().unwrap(), Mean::Centroidal);
+        assert_eq!("root-mean-square".parse::<Mean>().unwrap(), Mean::RootMeanSquare);
+        let e = "median".parse::<Mean>().unwrap_err().to_string();
+        assert_eq!(e, format!("mean: 'median' is not one of {}", Mean::NAMES));
     }
 }

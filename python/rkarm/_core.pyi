@@ -1,6 +1,6 @@
 """Type stubs for the Rust extension ``rkarm._core`` (crates/rkarm-py)."""
 
-from typing import Any, final
+from typing import Any, Literal, final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -10,7 +10,10 @@ MAX_DIGITS: int
 DEFAULT_MAX_OUTPUT_BYTES: int
 #: The step-size controller presets, name -> (safety, beta, fac_min, fac_max).
 STEP_SIZE_CONTROLLERS: dict[str, tuple[float, float, float, float]]
+#: The control laws, name -> (formula, [(gain, rule, zero if left out, meaning), ...]).
+CONTROL_LAWS: dict[str, tuple[str, list[tuple[str, Literal["finite", "nonnegative"], bool, str]]]]
 __all__ = [
+    "CONTROL_LAWS",
     "DEFAULT_MAX_OUTPUT_BYTES",
     "MAX_DIGITS",
     "STEP_SIZE_CONTROLLERS",

@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from ._checks import shown
+from .control import LAW_SPECS
 from .errors import Interrupted, InvalidArgumentError
 from .methods import Method
 from .methods import method as find_method
@@ -268,15 +269,6 @@ def simulate_batch(
 
 _Runs = tuple[Scenario, list[_core.CoreClosedLoop], NDArray[np.float64]]
 
-#: The gains each law takes (``controller.<name>`` keys).
-_LAW_GAINS = {
-    "paper-pid": ("kp", "kd", "ki"),
-    "pid": ("kp", "kd", "ki"),
-    "computed-torque": ("kp", "kd", "ki"),
-    "pd-gravity": ("kp", "kd"),
-    "sliding-mode": ("lambda", "k", "phi"),
-}
-
 
 def _scenario_runs(base: Scenario, runs: list[dict[str, Any]]) -> _Runs:
     """A scenario per run (any overrides, checked as a file is), its core loop and initial state."""
@@ -302,7 +294,7 @@ def _gain_runs(base: Scenario, overrides: Any, runs: list[dict[str, Any]]) -> _R
     checks and reports errors as for any override."""
     if not isinstance(overrides, Mapping):
         return None
-    names = _LAW_GAINS.get(base.data["controller"]["law"], ())
+    names = LAW_SPECS[base.data["controller"]["law"]].gain_names
     gains: dict[str, NDArray[np.float64]] = {}
     for key in overrides:
         table, _, name = key.partition(".")

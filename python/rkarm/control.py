@@ -13,6 +13,11 @@ convention), with ``e = theta_d - theta`` and ``e' = theta_d' - theta'``:
 - :class:`ComputedTorque`: ``tau = M(theta)(theta_d'' + Kd e' + Kp e + Ki x) + c + G``;
 - :class:`SlidingMode`: ``s = e' + lam e``, ``tau = M(theta)(theta_d'' + lam e' + k sat(s/phi)) + c + G``.
 
+Each law's gains, their rules and its formula are described once, in the core's law registry
+(``crates/rkarm-core/src/control/law.rs``), read here as :data:`LAW_SPECS`. :class:`Controller`
+takes any registered law by name with its gains (``Controller(target, "pid", {"kp": 30, "kd": 10})``);
+the classes above are conveniences with the gains as fields.
+
 The reference ``theta_d(t)`` is a constant set point (``target``) or, with
 ``path=Quintic(...)``, a quintic point-to-point motion. Every controller takes
 ``torque_limit`` (``|tau_i| <= limit_i`` after the law), ``period`` (None:
@@ -28,10 +33,10 @@ from __future__ import annotations
 
 import contextlib
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from contextvars import ContextVar
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -43,17 +48,64 @@ from .models import PlanarChain
 from .systems import BuiltinSystem
 
 __all__ = [
+    "LAW_SPECS",
     "PID",
     "ClosedLoopSystem",
     "ComputedTorque",
     "Controller",
+    "GainSpec",
+    "LawSpec",
     "PDGravity",
     "PaperPID",
     "Quintic",
     "SlidingMode",
 ]
 
-LawName = Literal["paper-pid", "pid", "pd-gravity", "computed-torque", "sliding-mode"]
+#: A gain: one number for every joint or one per joint.
+Gain = tuple[float, ...] | float
+
+
+@dataclass(frozen=True)
+class GainSpec:
+    """One gain vector of a law: its name (the scenario key ``controller.<name>``), the rule its
+    entries obey, whether leaving it out means zeros (otherwise it is required), and what it is."""
+
+    name: str
+    rule: Literal["finite", "nonnegative"]
+    zero_if_absent: bool
+    doc: str
+
+
+@dataclass(frozen=True)
+class LawSpec:
+    """A control law of the core's registry: its name, formula (``doc``) and gains."""
+
+    name: str
+    doc: str
+    gains: tuple[GainSpec, ...]
+
+    @property
+    def gain_names(self) -> tuple[str, ...]:
+        return tuple(g.name for g in self.gains)
+
+    @property
+    def required(self) -> tuple[str, ...]:
+        """The gains that must be given (the others are zeros when left out)."""
+        return tuple(g.name for g in self.gains if not g.zero_if_absent)
+
+
+#: Every control law, by name, as the core describes it.
+LAW_SPECS: dict[str, LawSpec] = {
+    name: LawSpec(name, doc, tuple(GainSpec(*g) for g in gains)) for name, (doc, gains) in _core.CONTROL_LAWS.items()
+}
+
+
+def law_spec(law: object) -> LawSpec:
+    """The registry entry of ``law``; an :class:`InvalidArgumentError` lists the laws otherwise."""
+    spec = LAW_SPECS.get(law) if isinstance(law, str) else None
+    if spec is None:
+        raise InvalidArgumentError(f"law: {law!r} is not one of {', '.join(map(repr, LAW_SPECS))}")
+    return spec
 
 
 def _gains(name: str, value: ArrayLike | None, n: int) -> NDArray[np.float64]:
@@ -84,10 +136,17 @@ def _from_validated_scenario() -> Iterator[None]:
         _VALIDATED.reset(token)
 
 
-def _check_gain(owner: str, name: str, value: object, n: int | None, positive: bool = False) -> None:
+_RULES = {
+    "finite": (math.isfinite, "finite"),
+    "nonnegative": (lambda x: math.isfinite(x) and x >= 0, ">= 0 (0 is the sign function)"),
+    "positive": (lambda x: x > 0, "> 0 (inf for no limit)"),
+}
+
+
+def _check_gain(owner: str, name: str, value: object, n: int | None, rule: str = "finite") -> None:
     """At construction: ``value`` is a number or a flat sequence of numbers (``n`` of them when the
-    target gives n), finite (a torque limit: > 0, inf for none). Strings, nested lists and booleans
-    are refused with what to give instead."""
+    target gives n) whose entries obey ``rule`` (a gain's rule, or "positive" for a torque limit).
+    Strings, nested lists and booleans are refused with what to give instead."""
     entries = _plain_numbers(value)
     if entries is None:  # numpy arrays and other sequences: the general, slower check
         a = _numbers(owner, name, value)
@@ -99,9 +158,8 @@ def _check_gain(owner: str, name: str, value: object, n: int | None, positive: b
         raise ShapeError(
             f"{owner}: {name}: expected {n} entries (one per joint, as in the target) or one number, got {size}"
         )
-    bad = [x for x in entries if not (x > 0 if positive else math.isfinite(x))]
-    if bad:
-        what = "> 0 (inf for no limit)" if positive else "finite"
+    holds, what = _RULES[rule]
+    if not all(holds(x) for x in entries):
         raise InvalidArgumentError(f"{owner}: {name} must be {what}, got {entries}")
 
 
@@ -157,20 +215,36 @@ class Quintic:
 
 @dataclass(frozen=True)
 class Controller:
-    """Common fields of every law; use one of the subclasses."""
+    """Any registered control law by name, with its gains by name (:data:`LAW_SPECS` lists the laws,
+    their gains and formulas). The named classes below (:class:`PaperPID`, ...) are conveniences that
+    take the gains as fields; their ``law`` and ``gains`` are filled in.
+
+    ``gains`` maps each gain of the law to one number (every joint) or one per joint; a gain that is
+    zero when left out (an integral gain) may be left out.
+
+    Examples
+    --------
+    >>> import rkarm
+    >>> c = rkarm.control.Controller((0.5, 0.0), "pd-gravity", {"kp": 60.0, "kd": (20.0, 10.0)})
+    >>> c.law, rkarm.control.LAW_SPECS[c.law].gain_names
+    ('pd-gravity', ('kp', 'kd'))
+    """
 
     target: tuple[float, ...]
-    kp: tuple[float, ...] | float
-    kd: tuple[float, ...] | float
-    ki: tuple[float, ...] | float | None = None
+    law: str = "pid"
+    gains: Mapping[str, Gain] = field(default_factory=dict, hash=False)
     path: Quintic | None = None
-    torque_limit: tuple[float, ...] | float | None = None
+    torque_limit: Gain | None = None
     period: float | None = None
     model: PlanarChain | None = field(default=None, compare=False)
 
-    law: LawName = field(default="pid", init=False)
+    #: A named class's field for each gain of its law (the generic controller has none).
+    _FIELDS: ClassVar[dict[str, str]] = {}
 
     def __post_init__(self) -> None:
+        if self._FIELDS:
+            given = {gain: getattr(self, f) for gain, f in self._FIELDS.items() if getattr(self, f) is not None}
+            object.__setattr__(self, "gains", given)
         if _VALIDATED.get():
             return
         owner = type(self).__name__
@@ -182,10 +256,9 @@ class Controller:
             target = _numbers(owner, "target", self.target)
             n = target.size if target.ndim == 1 else None
         _check_gain(owner, "target", self.target, n)
-        for name, value in self._gain_fields():
-            _check_gain(owner, name, value, n)
+        self._check_gains(owner, n)
         if self.torque_limit is not None:
-            _check_gain(owner, "torque_limit", self.torque_limit, n, positive=True)
+            _check_gain(owner, "torque_limit", self.torque_limit, n, rule="positive")
         if self.period is not None:
             _check_time(owner, "period (controller.period)", self.period, positive=True)
         if self.path is not None and not isinstance(self.path, Quintic):
@@ -196,9 +269,24 @@ class Controller:
                 f"got {type(self.model).__name__}"
             )
 
-    def _gain_fields(self) -> list[tuple[str, object]]:
-        gains: list[tuple[str, object]] = [("kp", self.kp), ("kd", self.kd)]
-        return gains if self.ki is None else [*gains, ("ki", self.ki)]
+    def _check_gains(self, owner: str, n: int | None) -> None:
+        """The gains by the law's registry entry: its names only, the required ones given, each by its rule."""
+        spec = law_spec(self.law)
+        if not isinstance(self.gains, Mapping):
+            raise InvalidArgumentError(f"{owner}: gains must be a dict of gain name -> value, got {self.gains!r}")
+        for name in self.gains:
+            if name not in spec.gain_names:
+                raise InvalidArgumentError(
+                    f"{owner}: gain {name!r}: the law {spec.name!r} takes only {', '.join(spec.gain_names)}"
+                )
+        for g in spec.gains:
+            shown = self._FIELDS.get(g.name, g.name)
+            if g.name in self.gains:
+                _check_gain(owner, shown, self.gains[g.name], n, rule=g.rule)
+            elif not g.zero_if_absent:
+                raise InvalidArgumentError(
+                    f"{owner}: gain {shown!r} is missing; the law {spec.name!r} needs {', '.join(spec.required)}"
+                )
 
     @property
     def sampling(self) -> str:
@@ -214,11 +302,8 @@ class Controller:
         return ClosedLoopSystem(self._core_loop(chain, theta0))
 
     def _named_gains(self, n: int) -> dict[str, list[float]]:
-        """The law's gain vectors under the names the core takes (``ki`` only when given)."""
-        gains = {"kp": _gains("kp", self.kp, n).tolist(), "kd": _gains("kd", self.kd, n).tolist()}
-        if self.ki is not None:
-            gains["ki"] = _gains("ki", self.ki, n).tolist()
-        return gains
+        """The law's gain vectors under the registry's names (those left out stay out: the core fills zeros)."""
+        return {name: _gains(self._FIELDS.get(name, name), v, n).tolist() for name, v in self.gains.items()}
 
     def _core_loop(self, chain: PlanarChain, theta0: ArrayLike | None = None) -> _core.CoreClosedLoop:
         """The Rust closed loop of this controller on ``chain``."""
@@ -244,8 +329,24 @@ class Controller:
         )
 
 
-@dataclass(frozen=True)
-class PaperPID(Controller):
+@dataclass(frozen=True, kw_only=True)
+class _Named(Controller):
+    """A named convenience: its law's gains are keyword fields (``_FIELDS``); ``law`` is fixed and
+    ``gains`` derived from the fields."""
+
+    gains: Mapping[str, Gain] = field(default_factory=dict, init=False, compare=False, repr=False, hash=False)
+
+
+@dataclass(frozen=True, kw_only=True)
+class _PIDGains(_Named):
+    kp: Gain
+    kd: Gain
+    ki: Gain | None = None
+    _FIELDS: ClassVar[dict[str, str]] = {"kp": "kp", "kd": "kd", "ki": "ki"}
+
+
+@dataclass(frozen=True, kw_only=True)
+class PaperPID(_PIDGains):
     """The 2024 paper's PID: ``tau_hat = Kp e + Kd e' + Ki x``, ``tau = M tau_hat``.
 
     Examples
@@ -258,21 +359,25 @@ class PaperPID(Controller):
     True
     """
 
-    law: LawName = field(default="paper-pid", init=False)
+    law: str = field(default="paper-pid", init=False)
 
 
-@dataclass(frozen=True)
-class PID(Controller):
+@dataclass(frozen=True, kw_only=True)
+class PID(_PIDGains):
     """A conventional joint PID on torque: ``tau = Kp e + Kd e' + Ki x``."""
 
-    law: LawName = field(default="pid", init=False)
+    law: str = field(default="pid", init=False)
 
 
-@dataclass(frozen=True)
-class PDGravity(Controller):
-    """PD with gravity compensation: ``tau = Kp e + Kd e' + G(theta)`` (``ki`` must be None)."""
+@dataclass(frozen=True, kw_only=True)
+class PDGravity(_Named):
+    """PD with gravity compensation: ``tau = Kp e + Kd e' + G(theta)`` (no integral gain: use PID for one)."""
 
-    law: LawName = field(default="pd-gravity", init=False)
+    kp: Gain
+    kd: Gain
+    ki: None = None  # not a gain of the law: refused with a pointer to PID, not a bare TypeError
+    law: str = field(default="pd-gravity", init=False)
+    _FIELDS: ClassVar[dict[str, str]] = {"kp": "kp", "kd": "kd"}
 
     def __post_init__(self) -> None:
         if self.ki is not None:
@@ -280,16 +385,16 @@ class PDGravity(Controller):
         super().__post_init__()
 
 
-@dataclass(frozen=True)
-class ComputedTorque(Controller):
+@dataclass(frozen=True, kw_only=True)
+class ComputedTorque(_PIDGains):
     """Computed torque: ``tau = M(theta)(theta_d'' + Kd e' + Kp e + Ki x) + c + G`` of ``model``
     (default the plant: then the error obeys ``e'' + Kd e' + Kp e + Ki x = 0`` exactly)."""
 
-    law: LawName = field(default="computed-torque", init=False)
+    law: str = field(default="computed-torque", init=False)
 
 
-@dataclass(frozen=True)
-class SlidingMode(Controller):
+@dataclass(frozen=True, kw_only=True)
+class SlidingMode(_Named):
     """Sliding-mode (variable-structure) control with a boundary layer.
 
     Per joint the sliding surface ``s = e' + lam e``; the commanded acceleration
@@ -302,40 +407,14 @@ class SlidingMode(Controller):
     at most about ``phi / lam`` times the fraction of ``k`` the disturbance uses.
     After Slotine & Li, *Applied Nonlinear Control*, ch. 7, and the
     variable-structure control of Taha's 2-link arm that the 2008-2012 papers
-    start from.
+    start from. ``lam`` is the registry's gain ``lambda`` (a Python keyword).
     """
 
-    kp: tuple[float, ...] | float = 0.0  # unused: the law's gains are lam, k, phi
-    kd: tuple[float, ...] | float = 0.0
-    lam: tuple[float, ...] | float = 5.0
-    k: tuple[float, ...] | float = 20.0
-    phi: tuple[float, ...] | float = 0.05
-    law: LawName = field(default="sliding-mode", init=False)
-
-    def __post_init__(self) -> None:
-        if self.ki is not None or not _is_zero(self.kp) or not _is_zero(self.kd):
-            raise InvalidArgumentError("SlidingMode takes lam, k and phi, not kp, kd, ki")
-        super().__post_init__()
-        if _VALIDATED.get():
-            return
-        phi = _numbers("SlidingMode", "phi", self.phi)
-        if (phi < 0).any():
-            raise InvalidArgumentError(f"SlidingMode: phi must be >= 0 (0 is the sign function), got {phi.tolist()}")
-
-    def _gain_fields(self) -> list[tuple[str, object]]:
-        return [("lam", self.lam), ("k", self.k), ("phi", self.phi)]
-
-    def _named_gains(self, n: int) -> dict[str, list[float]]:
-        return {
-            "lambda": _gains("lam", self.lam, n).tolist(),
-            "k": _gains("k", self.k, n).tolist(),
-            "phi": _gains("phi", self.phi, n).tolist(),
-        }
-
-
-def _is_zero(value: object) -> bool:
-    """kp = kd = 0.0 are SlidingMode's placeholders; anything else given there is a mistake."""
-    return isinstance(value, int | float) and not isinstance(value, bool) and value == 0
+    lam: Gain = 5.0
+    k: Gain = 20.0
+    phi: Gain = 0.05
+    law: str = field(default="sliding-mode", init=False)
+    _FIELDS: ClassVar[dict[str, str]] = {"lambda": "lam", "k": "k", "phi": "phi"}
 
 
 class ClosedLoopSystem(BuiltinSystem):
@@ -345,6 +424,7 @@ class ClosedLoopSystem(BuiltinSystem):
         self._core = loop.system()
 
 
+#: The named convenience of each law that has one.
 LAWS: dict[str, type[Controller]] = {
     "paper-pid": PaperPID,
     "pid": PID,
@@ -352,3 +432,13 @@ LAWS: dict[str, type[Controller]] = {
     "computed-torque": ComputedTorque,
     "sliding-mode": SlidingMode,
 }
+
+
+def controller_for(law: str, gains: Mapping[str, Gain], target: tuple[float, ...], **options: Any) -> Controller:
+    """The law's named convenience with these gains (registry names) where it has one, else the generic
+    :class:`Controller`; ``options`` are the common fields (``path``, ``torque_limit``, ``period``, ``model``)."""
+    cls = LAWS.get(law)
+    if cls is None:
+        return Controller(target, law, dict(gains), **options)
+    kwargs: dict[str, Any] = {cls._FIELDS.get(name, name): v for name, v in gains.items()}
+    return cls(target=target, **kwargs, **options)

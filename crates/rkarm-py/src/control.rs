@@ -11,6 +11,7 @@ use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUnty
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rkarm_core::adaptive::AdaptiveOptions;
+use rkarm_core::control::law::GainRule;
 use rkarm_core::control::metrics::joint_metrics;
 use rkarm_core::control::{
     check_output_size, simulate_limited, BatchOptions, BatchRun, ClosedLoop, Controller, Law, Reference, Stepping,
@@ -30,40 +31,25 @@ pub struct CoreClosedLoop {
 /// (rtol, atol, (safety, beta, fac_min, fac_max), first_step, max_step, max_steps)
 type AdaptiveSpec = (f64, Vec<f64>, (f64, f64, f64, f64), Option<f64>, f64, u64);
 
-/// The gains each law takes, by name (`ki` may be left out: zeros).
-fn gain_names(law: &str) -> Option<&'static [&'static str]> {
-    Some(match law {
-        "paper-pid" | "pid" | "computed-torque" => &["kp", "kd", "ki"],
-        "pd-gravity" => &["kp", "kd"],
-        "sliding-mode" => &["lambda", "k", "phi"],
-        _ => return None,
-    })
-}
-
-fn law_from(py: Python<'_>, law: &str, mut gains: HashMap<String, Vec<f64>>, n: usize) -> PyResult<Law> {
-    let invalid = |message: String| rkarm_error(py, "InvalidArgumentError", message);
-    let names = gain_names(law).ok_or_else(|| {
-        invalid(format!(
-            "controller.law: '{law}' is not one of 'paper-pid', 'pid', 'pd-gravity', 'computed-torque', 'sliding-mode'"
-        ))
-    })?;
-    if let Some(extra) = gains.keys().find(|k| !names.contains(&k.as_str())) {
-        return Err(invalid(format!("controller.{extra}: the law '{law}' takes only {}", names.join(", "))));
+/// The control laws as Python reads them: name -> (formula, ((gain, rule, zero if absent, meaning), ...)),
+/// the rule "finite" or "nonnegative".
+pub fn law_table(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let table = PyDict::new(py);
+    for law in &rkarm_core::control::law::LAWS {
+        let gains: Vec<(&str, &str, bool, &str)> = law
+            .gains
+            .iter()
+            .map(|g| {
+                let rule = match g.rule {
+                    GainRule::Finite => "finite",
+                    GainRule::NonNegative => "nonnegative",
+                };
+                (g.name, rule, g.zero_if_absent, g.doc)
+            })
+            .collect();
+        table.set_item(law.name, (law.doc, gains))?;
     }
-    let mut take = |name: &str| -> PyResult<Vec<f64>> {
-        match gains.remove(name) {
-            Some(g) => Ok(g),
-            None if name == "ki" => Ok(vec![0.0; n]),
-            None => Err(invalid(format!("controller.{name}: missing; the law '{law}' needs {}", names.join(", ")))),
-        }
-    };
-    Ok(match law {
-        "paper-pid" => Law::PaperPid { kp: take("kp")?, kd: take("kd")?, ki: take("ki")? },
-        "pid" => Law::Pid { kp: take("kp")?, kd: take("kd")?, ki: take("ki")? },
-        "computed-torque" => Law::ComputedTorque { kp: take("kp")?, kd: take("kd")?, ki: take("ki")? },
-        "pd-gravity" => Law::PdGravity { kp: take("kp")?, kd: take("kd")? },
-        _ => Law::SlidingMode { lambda: take("lambda")?, k: take("k")?, phi: take("phi")? },
-    })
+    Ok(table)
 }
 
 #[pymethods]
@@ -92,7 +78,7 @@ impl CoreClosedLoop {
                 Some((from, t0, duration)) => Reference::Quintic { from, to: target, t0, duration },
             };
             let controller = Controller {
-                law: law_from(py, law, gains, chain.chain.n())?,
+                law: Law::from_gains(law, gains, chain.chain.n()).map_err(|e| to_py(py, e))?,
                 reference,
                 torque_limit,
                 period,

@@ -44,6 +44,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         presets.set_item(name, (c.safety, c.beta, c.fac_min, c.fac_max))?;
     }
     m.add("STEP_SIZE_CONTROLLERS", presets)?;
+    m.add("CONTROL_LAWS", control::law_table(m.py())?)?;
     Ok(())
 }
 

@@ -116,11 +116,11 @@ def build() -> Report:
         tgt = next(t for t in data["target"] if t["example"] == ex)
         rows.append(["target", tgt["printed"], ", ".join(f"{x:.6g}" for x in sc.controller.target), ""])
         s.table(f"Example {ex}: printed parameters and the scenario's", ["quantity", "printed", "used", "note"], rows)
+        gains = sc.controller.gains
         s.text(
             f"RK4, h = {sc.h}, t in [0, 30]; {tr.nsteps} steps; "
             f"max abs(e(30)) = {sci(float(np.abs(tr.error[-1]).max()))} rad. "
-            f"Gains: K_P = {_gains(sc.controller.kp)}, K_D = {_gains(sc.controller.kd)}, "
-            f"K_I = {_gains(sc.controller.ki)}."
+            f"Gains: K_P = {_gains(gains['kp'])}, K_D = {_gains(gains['kd'])}, K_I = {_gains(gains.get('ki'))}."
         )
         s.text(f"Metrics (rkarm `Trajectory.metrics_table()`):\n\n{tr.metrics_table()}")
         for i, r in enumerate(tr.metrics()):

@@ -13,7 +13,7 @@ from typing import Any, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
-from ..control import LAWS, Controller, Quintic, _from_validated_scenario
+from ..control import LAW_SPECS, Controller, Quintic, _from_validated_scenario, controller_for
 from ..models import PlanarChain
 from .schema import ScenarioError, validate
 
@@ -153,7 +153,6 @@ class Scenario(_ScenarioFile):
     def controller(self) -> Controller:
         c = self.data["controller"]
         t = self.data["target"]
-        cls = LAWS[c["law"]]
         path = None
         if t.get("path") == "quintic":
             path = Quintic(duration=float(t["duration"]), t0=float(t.get("start", self.t_span[0])))
@@ -162,26 +161,20 @@ class Scenario(_ScenarioFile):
             mm = c["model"]
             model = PlanarChain(mm["masses"], mm["lengths"], mm.get("gravity", 9.81))
 
-        def vec(v: Any) -> tuple[float, ...] | float | None:
-            if v is None:
-                return None
+        def vec(v: Any) -> tuple[float, ...] | float:
             return tuple(float(x) for x in v) if isinstance(v, list) else float(v)
 
-        kwargs: dict[str, Any] = {
-            "target": tuple(float(x) for x in t["theta"]),
-            "path": path,
-            "torque_limit": vec(c.get("torque_limit")),
-            "period": None if "period" not in c else float(c["period"]),
-            "model": model,
-        }
-        if c["law"] == "sliding-mode":
-            kwargs.update(lam=vec(c["lambda"]), k=vec(c["k"]), phi=vec(c["phi"]))
-        else:
-            kwargs.update(kp=vec(c["kp"]), kd=vec(c["kd"]))
-        if c["law"] not in ("pd-gravity", "sliding-mode"):
-            kwargs["ki"] = vec(c.get("ki"))
+        gains = {g.name: vec(c[g.name]) for g in LAW_SPECS[c["law"]].gains if g.name in c}
         with _from_validated_scenario():  # checked at load, by the same rules
-            return cls(**kwargs)
+            return controller_for(
+                c["law"],
+                gains,
+                tuple(float(x) for x in t["theta"]),
+                path=path,
+                torque_limit=vec(c["torque_limit"]) if "torque_limit" in c else None,
+                period=None if "period" not in c else float(c["period"]),
+                model=model,
+            )
 
     @property
     def initial_state(self) -> NDArray[np.float64]:

@@ -7,10 +7,13 @@ import math
 from typing import Any
 
 from .._checks import shown
-from ..control import LAWS
+from ..control import LAW_SPECS
 from ..errors import InvalidArgumentError, UnknownMethodError
 from ..methods import method
 from .files import dotted_key
+
+#: Every gain of every law (``controller.<gain>``), from the core's law registry.
+GAIN_KEYS: tuple[str, ...] = tuple(dict.fromkeys(g.name for spec in LAW_SPECS.values() for g in spec.gains))
 
 #: The most records ``simulation.output_step`` may ask for (the list of times is made in Python).
 MAX_RECORDS = 10_000_000
@@ -49,12 +52,7 @@ _SCHEMA: dict[str, dict[str, tuple[str, bool]]] = {
     "arm": {"masses": ("vector", True), "lengths": ("vector", True), "gravity": ("number", False)},
     "controller": {
         "law": ("str", True),
-        "kp": ("gains", False),
-        "kd": ("gains", False),
-        "ki": ("gains", False),
-        "lambda": ("gains", False),
-        "k": ("gains", False),
-        "phi": ("gains", False),
+        **{gain: ("gains", False) for gain in GAIN_KEYS},
         "torque_limit": ("gains", False),
         "period": ("number", False),
         "model": ("table", False),
@@ -172,13 +170,19 @@ def _check_arm(where: str, table: str, arm: dict[str, Any]) -> None:
         raise _fail(where, f"{table}.gravity", f"must be a finite number (m/s^2), got {arm['gravity']!r}")
 
 
+_GAIN_RULES = {
+    "finite": (_finite, "finite"),
+    "nonnegative": (lambda x: _finite(x) and x >= 0, ">= 0 (0: sign function)"),
+}
+
+
 def _check_controller_values(where: str, c: dict[str, Any]) -> None:
-    """The core's rules (control/law.rs), checked at load so that a bad file fails before a run."""
-    for key in ("kp", "kd", "ki", "lambda", "k"):
-        if key in c:
-            _check_entries(where, f"controller.{key}", c[key], _finite, "finite")
-    if "phi" in c:
-        _check_entries(where, "controller.phi", c["phi"], lambda x: _finite(x) and x >= 0, ">= 0 (0: sign function)")
+    """The core's rules (its law registry, control/law.rs), checked at load so that a bad file fails before
+    a run; the law and its gains' names were checked by ``_check_law``."""
+    for g in LAW_SPECS[c["law"]].gains:
+        if g.name in c:
+            ok, what = _GAIN_RULES[g.rule]
+            _check_entries(where, f"controller.{g.name}", c[g.name], ok, what)
     if "torque_limit" in c:
         _check_entries(where, "controller.torque_limit", c["torque_limit"], lambda x: x > 0, "> 0 (inf: no limit)")
     if "period" in c and not _positive(c["period"]):
@@ -253,7 +257,7 @@ def _check_lengths(where: str, data: dict[str, Any]) -> None:
     n = len(data["arm"]["masses"])
     vectors = [("arm.lengths", data["arm"]["lengths"]), ("target.theta", data["target"]["theta"])]
     vectors += [(f"initial.{k}", data["initial"][k]) for k in ("theta", "dtheta", "integral") if k in data["initial"]]
-    for k in ("kp", "kd", "ki", "lambda", "k", "phi", "torque_limit"):
+    for k in (*GAIN_KEYS, "torque_limit"):
         if isinstance(data["controller"].get(k), list):
             vectors.append((f"controller.{k}", data["controller"][k]))
     model = data["controller"].get("model")
@@ -265,20 +269,22 @@ def _check_lengths(where: str, data: dict[str, Any]) -> None:
 
 
 def _check_law(where: str, c: dict[str, Any]) -> None:
-    law = c["law"]
-    if law not in LAWS:
-        raise _fail(where, "controller.law", f"must be one of {', '.join(sorted(LAWS))}; got {law!r}")
-    needed, foreign = (("lambda", "k", "phi"), ("kp", "kd", "ki")) if law == "sliding-mode" else (("kp", "kd"), ())
-    for key in needed:
+    """The law is in the core's registry, its required gains are given, no other law's gains are."""
+    spec = LAW_SPECS.get(c["law"])
+    if spec is None:
+        raise _fail(where, "controller.law", f"must be one of {', '.join(sorted(LAW_SPECS))}; got {c['law']!r}")
+    for key in spec.required:
         if key not in c:
             raise ScenarioError(
-                f"{where}: missing key 'controller.{key}' (a number or a list), needed by {law!r}", "controller"
+                f"{where}: missing key 'controller.{key}' (a number or a list), needed by {spec.name!r}", "controller"
             )
-    for key in (*foreign, *(("lambda", "k", "phi") if law != "sliding-mode" else ())):
-        if key in c:
-            raise _fail(where, f"controller.{key}", f"does not belong to the law {law!r}; its gains are {needed}")
-    if law == "pd-gravity" and "ki" in c:
-        raise _fail(where, "controller.ki", "is not allowed: the law 'pd-gravity' has no integral gain; use 'pid'")
+    for key in GAIN_KEYS:
+        if key in c and key not in spec.gain_names:
+            raise _fail(
+                where,
+                f"controller.{key}",
+                f"does not belong to the law {spec.name!r}; its gains are {', '.join(spec.gain_names)}",
+            )
 
 
 def validate(where: str, data: Any, changed: set[str] | None = None) -> None:

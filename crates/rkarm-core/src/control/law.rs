@@ -7,79 +7,249 @@ use super::reference::Reference;
 use crate::error::{CoreError, Result};
 use crate::models::{Lanes, PlanarChain, Real};
 
+/// How the entries of a gain vector are checked ([`Controller::validate`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GainRule {
+    Finite,
+    /// Finite and >= 0.
+    NonNegative,
+}
+
+impl GainRule {
+    pub fn holds(self, x: f64) -> bool {
+        match self {
+            GainRule::Finite => x.is_finite(),
+            GainRule::NonNegative => x.is_finite() && x >= 0.0,
+        }
+    }
+
+    /// What an entry must be, for error messages.
+    pub fn describe(self) -> &'static str {
+        match self {
+            GainRule::Finite => "finite",
+            GainRule::NonNegative => "finite and >= 0",
+        }
+    }
+}
+
+/// One gain vector of a law: its name (the scenario key `controller.<name>`),
+/// its rule, whether leaving it out means zeros, and what it is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GainSpec {
+    pub name: &'static str,
+    pub rule: GainRule,
+    /// Left out, it is zero on every joint (an integral gain); otherwise it is required.
+    pub zero_if_absent: bool,
+    pub doc: &'static str,
+}
+
+/// A control law as users name it: the one description of its gains that the
+/// binding, the Python controllers, the scenario schema and the batches read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LawSpec {
+    pub name: &'static str,
+    /// In the order of the [`Law`] variant's fields.
+    pub gains: &'static [GainSpec],
+    /// The law's formula, with its source.
+    pub doc: &'static str,
+}
+
+const KP: GainSpec =
+    GainSpec { name: "kp", rule: GainRule::Finite, zero_if_absent: false, doc: "proportional gain (on e)" };
+const KD: GainSpec =
+    GainSpec { name: "kd", rule: GainRule::Finite, zero_if_absent: false, doc: "derivative gain (on e')" };
+const KI: GainSpec = GainSpec {
+    name: "ki",
+    rule: GainRule::Finite,
+    zero_if_absent: true,
+    doc: "integral gain (on x, the integral of e); zeros if left out",
+};
+const PID_GAINS: &[GainSpec] = &[KP, KD, KI];
+
+/// Every law, in the order of [`Law`]'s variants.
+pub const LAWS: [LawSpec; 5] = [
+    LawSpec {
+        name: "paper-pid",
+        gains: PID_GAINS,
+        doc: "Baccouch & Sun (2024), section 5: tau_hat = Kp e + Kd e' + Ki x is the commanded joint \
+              acceleration correction, theta'' = -M^-1 (c + G) + tau_hat, so the applied torque is \
+              tau = M(theta) tau_hat. (The paper writes -Kd theta' for a constant target; e' = -theta' there.)",
+    },
+    LawSpec { name: "pid", gains: PID_GAINS, doc: "A conventional PID on torque: tau = Kp e + Kd e' + Ki x." },
+    LawSpec {
+        name: "pd-gravity",
+        gains: &[KP, KD],
+        doc: "PD with gravity compensation: tau = Kp e + Kd e' + G(theta).",
+    },
+    LawSpec {
+        name: "computed-torque",
+        gains: PID_GAINS,
+        doc: "Computed torque: tau = M(theta) (theta_d'' + Kd e' + Kp e + Ki x) + c + G, by the O(n) \
+              inverse dynamics of the controller's model.",
+    },
+    LawSpec {
+        name: "sliding-mode",
+        gains: &[
+            GainSpec {
+                name: "lambda",
+                rule: GainRule::Finite,
+                zero_if_absent: false,
+                doc: "slope of the sliding surface s = e' + lambda e (1/s)",
+            },
+            GainSpec {
+                name: "k",
+                rule: GainRule::Finite,
+                zero_if_absent: false,
+                doc: "switching gain (rad/s^2): on the nominal model s' = -k sat(s/phi)",
+            },
+            GainSpec {
+                name: "phi",
+                rule: GainRule::NonNegative,
+                zero_if_absent: false,
+                doc: "boundary-layer width (rad/s); 0 is the sign function (chattering)",
+            },
+        ],
+        doc: "Sliding mode (variable structure) with a boundary layer, after Slotine & Li, Applied Nonlinear \
+              Control, ch. 7: per joint the surface s = e' + lambda e, and theta''_cmd = theta_d'' + lambda e' + \
+              k sat(s / phi), applied through the controller's model: tau = M(theta) theta''_cmd + c + G (the \
+              equivalent control plus the switching part). sat is the saturation; phi = 0 is the sign function \
+              (chattering). On the nominal model s' = -k sat(s/phi); with model error k must dominate the \
+              error's acceleration.",
+    },
+];
+
+impl LawSpec {
+    /// The law named `name`; an error lists the laws.
+    pub fn find(name: &str) -> Result<&'static LawSpec> {
+        LAWS.iter().find(|l| l.name == name).ok_or_else(|| {
+            let names: Vec<String> = LAWS.iter().map(|l| format!("'{}'", l.name)).collect();
+            CoreError::invalid("controller.law", format!("'{name}' is not one of {}", names.join(", ")))
+        })
+    }
+
+    /// "kp, kd, ki"
+    pub fn gain_names(&self) -> String {
+        self.gains.iter().map(|g| g.name).collect::<Vec<_>>().join(", ")
+    }
+
+    fn position(&self, gain: &str) -> Result<usize> {
+        self.gains.iter().position(|g| g.name == gain).ok_or_else(|| {
+            CoreError::invalid(
+                &format!("controller.{gain}"),
+                format!("the law '{}' has no such gain; its gains are {}", self.name, self.gain_names()),
+            )
+        })
+    }
+}
+
 /// Per-joint gain vectors (length n each), in `f64`, or in [`Lanes`] for a
-/// pack of runs evaluated together (see [`Law::pack`]).
+/// pack of runs evaluated together (see [`Law::pack`]). Each variant's
+/// formula, gains and rules are its entry in [`LAWS`]; e = theta_d - theta.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Law<T = f64> {
-    /// Baccouch & Sun (2024), section 5: tau_hat = Kp e + Kd e' + Ki x is the
-    /// commanded joint acceleration correction, theta'' = -M^-1 (c + G) + tau_hat,
-    /// so the applied torque is tau = M(theta) tau_hat. (The paper writes
-    /// -Kd theta' for a constant target; e' = -theta' there.)
+    /// [`LAWS`]`[0]`, the 2024 paper's PID: tau = M(theta) (Kp e + Kd e' + Ki x).
     PaperPid { kp: Vec<T>, kd: Vec<T>, ki: Vec<T> },
-    /// A conventional PID on torque: tau = Kp e + Kd e' + Ki x.
+    /// [`LAWS`]`[1]`: tau = Kp e + Kd e' + Ki x.
     Pid { kp: Vec<T>, kd: Vec<T>, ki: Vec<T> },
-    /// PD with gravity compensation: tau = Kp e + Kd e' + G(theta).
+    /// [`LAWS`]`[2]`: tau = Kp e + Kd e' + G(theta).
     PdGravity { kp: Vec<T>, kd: Vec<T> },
-    /// Computed torque: tau = M(theta) (theta_d'' + Kd e' + Kp e + Ki x) + c + G,
-    /// by the O(n) inverse dynamics of the controller's model.
+    /// [`LAWS`]`[3]`: tau = M(theta) (theta_d'' + Kd e' + Kp e + Ki x) + c + G.
     ComputedTorque { kp: Vec<T>, kd: Vec<T>, ki: Vec<T> },
-    /// Sliding mode (variable structure) with a boundary layer: per joint the
-    /// surface s = e' + lambda e, and theta''_cmd = theta_d'' + lambda e' +
-    /// k sat(s / phi), applied through the controller's model:
-    /// tau = M(theta) theta''_cmd + c + G (the equivalent control plus the
-    /// switching part). sat is the saturation; phi = 0 is the sign function
-    /// (chattering). On the nominal model s' = -k sat(s/phi); with model
-    /// error k must dominate the error's acceleration.
+    /// [`LAWS`]`[4]`: tau = M(theta) (theta_d'' + lambda e' + k sat(s / phi)) + c + G, s = e' + lambda e.
     SlidingMode { lambda: Vec<T>, k: Vec<T>, phi: Vec<T> },
 }
 
 impl<T> Law<T> {
+    /// The law's entry in [`LAWS`].
+    pub fn spec(&self) -> &'static LawSpec {
+        &LAWS[match self {
+            Law::PaperPid { .. } => 0,
+            Law::Pid { .. } => 1,
+            Law::PdGravity { .. } => 2,
+            Law::ComputedTorque { .. } => 3,
+            Law::SlidingMode { .. } => 4,
+        }]
+    }
+
     pub fn name(&self) -> &'static str {
-        match self {
-            Law::PaperPid { .. } => "paper-pid",
-            Law::Pid { .. } => "pid",
-            Law::PdGravity { .. } => "pd-gravity",
-            Law::ComputedTorque { .. } => "computed-torque",
-            Law::SlidingMode { .. } => "sliding-mode",
+        self.spec().name
+    }
+
+    /// The law `spec` with its gain vectors in the spec's order (as many as it has gains).
+    fn from_spec(spec: &LawSpec, gains: Vec<Vec<T>>) -> Law<T> {
+        let mut g = gains.into_iter();
+        let mut next = || g.next().expect("one vector per gain of the law");
+        match spec.name {
+            "paper-pid" => Law::PaperPid { kp: next(), kd: next(), ki: next() },
+            "pid" => Law::Pid { kp: next(), kd: next(), ki: next() },
+            "pd-gravity" => Law::PdGravity { kp: next(), kd: next() },
+            "computed-torque" => Law::ComputedTorque { kp: next(), kd: next(), ki: next() },
+            "sliding-mode" => Law::SlidingMode { lambda: next(), k: next(), phi: next() },
+            other => unreachable!("the law '{other}' is in LAWS but not in Law"),
         }
     }
 
-    /// Replace the gain vector `name` (`kp`, `kd`, `ki`; `lambda`, `k`, `phi`
-    /// for sliding mode); an error names the law's gains if it has no such
-    /// one. The values are checked where every law is: [`Controller::validate`].
-    pub fn set_gain(&mut self, name: &str, values: Vec<T>) -> Result<()> {
-        let kind = self.name();
-        let slot = match (self, name) {
-            (Law::PaperPid { kp, .. } | Law::Pid { kp, .. } | Law::ComputedTorque { kp, .. }, "kp") => kp,
-            (Law::PaperPid { kd, .. } | Law::Pid { kd, .. } | Law::ComputedTorque { kd, .. }, "kd") => kd,
-            (Law::PaperPid { ki, .. } | Law::Pid { ki, .. } | Law::ComputedTorque { ki, .. }, "ki") => ki,
-            (Law::PdGravity { kp, .. }, "kp") => kp,
-            (Law::PdGravity { kd, .. }, "kd") => kd,
-            (Law::SlidingMode { lambda, .. }, "lambda") => lambda,
-            (Law::SlidingMode { k, .. }, "k") => k,
-            (Law::SlidingMode { phi, .. }, "phi") => phi,
-            (law, _) => {
-                let names: Vec<&str> = law.gains().iter().map(|(full, _)| &full["controller.".len()..]).collect();
-                return Err(CoreError::invalid(
-                    &format!("controller.{name}"),
-                    format!("the law '{kind}' has no such gain; its gains are {}", names.join(", ")),
-                ));
-            }
-        };
-        *slot = values;
-        Ok(())
-    }
-
-    fn gains(&self) -> Vec<(&'static str, &[T])> {
+    /// The gain vectors in the order of [`Law::spec`]'s gains.
+    pub fn gains(&self) -> Vec<&[T]> {
         match self {
             Law::PaperPid { kp, kd, ki } | Law::Pid { kp, kd, ki } | Law::ComputedTorque { kp, kd, ki } => {
-                vec![("controller.kp", kp), ("controller.kd", kd), ("controller.ki", ki)]
+                vec![kp, kd, ki]
             }
-            Law::PdGravity { kp, kd } => vec![("controller.kp", kp), ("controller.kd", kd)],
-            Law::SlidingMode { lambda, k, phi } => {
-                vec![("controller.lambda", lambda), ("controller.k", k), ("controller.phi", phi)]
-            }
+            Law::PdGravity { kp, kd } => vec![kp, kd],
+            Law::SlidingMode { lambda, k, phi } => vec![lambda, k, phi],
         }
+    }
+
+    fn gains_mut(&mut self) -> Vec<&mut Vec<T>> {
+        match self {
+            Law::PaperPid { kp, kd, ki } | Law::Pid { kp, kd, ki } | Law::ComputedTorque { kp, kd, ki } => {
+                vec![kp, kd, ki]
+            }
+            Law::PdGravity { kp, kd } => vec![kp, kd],
+            Law::SlidingMode { lambda, k, phi } => vec![lambda, k, phi],
+        }
+    }
+
+    /// Replace the gain vector `name` (one of the spec's gains); an error
+    /// names the law's gains if it has no such one. The values are checked
+    /// where every law is: [`Controller::validate`].
+    pub fn set_gain(&mut self, name: &str, values: Vec<T>) -> Result<()> {
+        let i = self.spec().position(name)?;
+        *self.gains_mut().swap_remove(i) = values;
+        Ok(())
+    }
+}
+
+impl Law {
+    /// The law named `law` of n joints from its gains by name: every gain the
+    /// law requires, no other (one left out that may be is zero on every
+    /// joint). The lengths and values are checked by [`Controller::validate`].
+    pub fn from_gains(law: &str, gains: impl IntoIterator<Item = (String, Vec<f64>)>, n: usize) -> Result<Law> {
+        let spec = LawSpec::find(law)?;
+        let mut given: Vec<Option<Vec<f64>>> = vec![None; spec.gains.len()];
+        for (name, values) in gains {
+            let i = spec.position(&name).map_err(|_| {
+                CoreError::invalid(
+                    &format!("controller.{name}"),
+                    format!("the law '{law}' takes only {}", spec.gain_names()),
+                )
+            })?;
+            given[i] = Some(values);
+        }
+        let vectors = spec
+            .gains
+            .iter()
+            .zip(given)
+            .map(|(g, v)| match v {
+                Some(v) => Ok(v),
+                None if g.zero_if_absent => Ok(vec![0.0; n]),
+                None => Err(CoreError::invalid(
+                    &format!("controller.{}", g.name),
+                    format!("missing; the law '{law}' needs {}", spec.gain_names()),
+                )),
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Law::from_spec(spec, vectors))
     }
 }
 
@@ -105,11 +275,8 @@ impl Controller {
 
     /// Every vector of length n and finite; limits > 0; period > 0.
     pub fn validate(&self, n: usize) -> Result<()> {
-        for (name, g) in self.law.gains() {
-            check(name, g, n, |x| x.is_finite(), "finite")?;
-        }
-        if let Law::SlidingMode { phi, .. } = &self.law {
-            check("controller.phi", phi, n, |x| x >= 0.0, ">= 0 (0 is the sign function)")?;
+        for (spec, g) in self.law.spec().gains.iter().zip(self.law.gains()) {
+            check(&format!("controller.{}", spec.name), g, n, |x| spec.rule.holds(x), spec.rule.describe())?;
         }
         self.reference.validate(n)?;
         if let Some(lim) = &self.torque_limit {
@@ -173,24 +340,16 @@ impl Law {
     /// if the kinds or the numbers of joints differ).
     pub fn pack<const N: usize>(laws: &[&Law; N]) -> Option<Law<Lanes<N>>> {
         let first = laws[0];
-        let n = first.gains().first().map_or(0, |(_, g)| g.len());
-        let same = laws.iter().all(|l| {
-            std::mem::discriminant(*l) == std::mem::discriminant(first) && l.gains().iter().all(|(_, g)| g.len() == n)
-        });
+        let n = first.gains().first().map_or(0, |g| g.len());
+        let same = laws.iter().all(|l| l.spec() == first.spec() && l.gains().iter().all(|g| g.len() == n));
         if !same {
             return None;
         }
         // gain vector j of every run, joint by joint, into lanes
-        let gains: [Vec<(&str, &[f64])>; N] = std::array::from_fn(|r| laws[r].gains());
+        let gains: [Vec<&[f64]>; N] = std::array::from_fn(|r| laws[r].gains());
         let column =
-            |j: usize| -> Vec<Lanes<N>> { (0..n).map(|i| Lanes(std::array::from_fn(|r| gains[r][j].1[i]))).collect() };
-        Some(match first {
-            Law::PaperPid { .. } => Law::PaperPid { kp: column(0), kd: column(1), ki: column(2) },
-            Law::Pid { .. } => Law::Pid { kp: column(0), kd: column(1), ki: column(2) },
-            Law::PdGravity { .. } => Law::PdGravity { kp: column(0), kd: column(1) },
-            Law::ComputedTorque { .. } => Law::ComputedTorque { kp: column(0), kd: column(1), ki: column(2) },
-            Law::SlidingMode { .. } => Law::SlidingMode { lambda: column(0), k: column(1), phi: column(2) },
-        })
+            |j: usize| -> Vec<Lanes<N>> { (0..n).map(|i| Lanes(std::array::from_fn(|r| gains[r][j][i]))).collect() };
+        Some(Law::from_spec(first.spec(), (0..first.spec().gains.len()).map(column).collect()))
     }
 }
 

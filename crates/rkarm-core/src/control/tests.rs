@@ -130,6 +130,45 @@ fn a_destabilising_controller_stops_with_a_message_and_keeps_the_run() {
     assert!(traj.u.iter().all(|x| x.is_finite()));
 }
 
+/// The registry and the enum describe the same laws: each entry builds its variant from its gains by
+/// name, in its order, and every gain is checked by its rule.
+#[test]
+fn every_registered_law_builds_from_its_gains_and_checks_them() {
+    use super::law::{GainRule, LawSpec, LAWS};
+    assert_eq!(LAWS.iter().map(|l| l.name).collect::<std::collections::HashSet<_>>().len(), LAWS.len());
+    for spec in &LAWS {
+        let given = spec.gains.iter().enumerate().map(|(j, g)| (g.name.to_string(), vec![j as f64 + 1.0; 3]));
+        let law = Law::from_gains(spec.name, given, 3).unwrap();
+        assert_eq!(law.spec(), spec);
+        assert_eq!(LawSpec::find(spec.name).unwrap(), spec);
+        for (j, g) in law.gains().iter().enumerate() {
+            assert_eq!(*g, &[j as f64 + 1.0; 3][..], "{} gain {j}", spec.name);
+        }
+        Controller::new(law.clone(), Reference::SetPoint(vec![0.0; 3])).validate(3).unwrap();
+        for (j, g) in spec.gains.iter().enumerate() {
+            // left out: zeros or an error naming it
+            let others = spec.gains.iter().filter(|o| o.name != g.name).map(|o| (o.name.to_string(), vec![1.0; 3]));
+            match Law::from_gains(spec.name, others, 3) {
+                Ok(l) => assert!(g.zero_if_absent && l.gains()[j] == [0.0; 3], "{} {}", spec.name, g.name),
+                Err(e) => {
+                    assert!(!g.zero_if_absent);
+                    assert!(e.to_string().starts_with(&format!("controller.{}: missing", g.name)), "{e}");
+                }
+            }
+            // a value its rule refuses
+            let bad = if g.rule == GainRule::NonNegative { -1.0 } else { f64::NAN };
+            let mut l = law.clone();
+            l.set_gain(g.name, vec![1.0, bad, 1.0]).unwrap();
+            let e = Controller::new(l, Reference::SetPoint(vec![0.0; 3])).validate(3).unwrap_err().to_string();
+            assert!(e.starts_with(&format!("controller.{}: entry 1 is", g.name)), "{e}");
+        }
+        let e = Law::from_gains(spec.name, [("kq".to_string(), vec![1.0; 3])], 3).unwrap_err().to_string();
+        assert_eq!(e, format!("controller.kq: the law '{}' takes only {}", spec.name, spec.gain_names()));
+    }
+    let e = Law::from_gains("fuzzy", [], 3).unwrap_err().to_string();
+    assert!(e.starts_with("controller.law: 'fuzzy' is not one of 'paper-pid', 'pid'"), "{e}");
+}
+
 #[test]
 fn bad_controllers_are_rejected_with_the_key() {
     let mut c = paper_pid(vec![0.0; 3]);

@@ -5,11 +5,11 @@
 //! that step). The figures in docs/adaptive.md come from this program:
 //!
 //!     cargo run --release -p rkarm-core --example adaptive_timing
-use rkarm_core::adaptive::{integrate_adaptive, AdaptiveOptions, AdaptiveSolution, NoEvents, PiController};
-use rkarm_core::registry::find;
-use rkarm_core::steppers::{Stepper, TableauStepper};
-use rkarm_core::system::{Kepler, OdeSystem};
-use rkarm_core::tableau::Tableau;
+use rkarm_core::integrate::adaptive::{integrate_adaptive, AdaptiveOptions, AdaptiveSolution, NoEvents, PiController};
+use rkarm_core::integrate::steppers::{Stepper, TableauStepper};
+use rkarm_core::integrate::system::{Kepler, OdeSystem};
+use rkarm_core::methods::registry::find;
+use rkarm_core::methods::tableau::Tableau;
 use std::hint::black_box;
 use std::time::Instant;
 

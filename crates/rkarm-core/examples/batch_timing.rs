@@ -4,10 +4,10 @@
 //!
 //!     cargo run --release -p rkarm-core --example batch_timing
 use rkarm_core::control::{simulate_batch, BatchOptions, ClosedLoop, Controller, Law, Reference, Stepping};
+use rkarm_core::integrate::steppers::Scheme;
+use rkarm_core::methods::registry::find;
+use rkarm_core::methods::tableau::Tableau;
 use rkarm_core::models::PlanarChain;
-use rkarm_core::registry::find;
-use rkarm_core::steppers::Scheme;
-use rkarm_core::tableau::Tableau;
 use std::sync::atomic::{AtomicBool, AtomicUsize};
 use std::time::Instant;
 

@@ -5,11 +5,11 @@
 //!
 //!     cargo run --release -p rkarm-core --example closed_loop_timing
 use rkarm_core::control::{simulate, ClosedLoop, Controller, Law, Reference, Stepping};
+use rkarm_core::integrate::steppers::Scheme;
+use rkarm_core::integrate::system::OdeSystem;
+use rkarm_core::methods::registry::find;
+use rkarm_core::methods::tableau::Tableau;
 use rkarm_core::models::{Algorithm, ChainWorkspace, PlanarChain};
-use rkarm_core::registry::find;
-use rkarm_core::steppers::Scheme;
-use rkarm_core::system::OdeSystem;
-use rkarm_core::tableau::Tableau;
 use std::hint::black_box;
 use std::time::Instant;
 

@@ -2,28 +2,19 @@
 //! stepper, a fixed-step driver and built-in systems. Pure Rust: the Python
 //! binding lives in the `rkarm-py` crate.
 //!
-//! Layout: [`number`] exact coefficients; [`method`] method files, validation
-//! and computed order; [`trees`] and [`order`] the order conditions;
-//! [`registry`] the built-in methods; [`tableau`] the f64 form; [`system`]
-//! right-hand sides; [`steppers`] one step of any method family; [`driver`]
-//! fixed-step and [`adaptive`] adaptive integrations; [`models`] arm
-//! dynamics; [`control`] closed loops, batches and their packs.
+//! Layout, by layer (each uses only those above it): [`methods`] the methods
+//! as exact data (coefficients, method files, the registry, their f64 form);
+//! [`analysis`] order conditions on rooted trees; [`integrate`] right-hand
+//! sides, the steppers of every method family and the fixed-step and adaptive
+//! drivers; [`models`] arm dynamics; [`control`] control laws, closed loops,
+//! batches and their packs. [`error`] is shared by all.
 
-pub mod adaptive;
+pub mod analysis;
 pub mod control;
-pub mod dense;
-pub mod driver;
 pub mod error;
-pub mod method;
+pub mod integrate;
+pub mod methods;
 pub mod models;
-pub mod number;
-pub mod order;
-pub mod registry;
-pub mod special;
-pub mod steppers;
-pub mod system;
-pub mod tableau;
-pub mod trees;
 
 pub use error::{CoreError, Result};
 pub use num_rational::BigRational;

@@ -6,13 +6,13 @@
 //! order, so the two agree to the bit, with fixed steps and adaptively
 //! (step doubling, since the new family brings no error estimate).
 
-use rkarm_core::adaptive::{integrate_adaptive, AdaptiveOptions, NoEvents};
-use rkarm_core::driver::{integrate_fixed, FixedOptions, Output};
 use rkarm_core::error::Result;
-use rkarm_core::registry::find;
-use rkarm_core::steppers::{Stages, Stepper, TableauStepper};
-use rkarm_core::system::{Kepler, OdeSystem};
-use rkarm_core::tableau::Tableau;
+use rkarm_core::integrate::adaptive::{integrate_adaptive, AdaptiveOptions, NoEvents};
+use rkarm_core::integrate::driver::{integrate_fixed, FixedOptions, Output};
+use rkarm_core::integrate::steppers::{Stages, Stepper, TableauStepper};
+use rkarm_core::integrate::system::{Kepler, OdeSystem};
+use rkarm_core::methods::registry::find;
+use rkarm_core::methods::tableau::Tableau;
 
 /// Heun's method: k1 = f(t, y), k2 = f(t + h, y + h k1), y+ = y + h (k1 + k2)/2.
 #[derive(Clone)]
@@ -66,7 +66,7 @@ fn a_new_family_runs_under_the_fixed_step_driver() {
 fn a_new_family_is_adaptive_by_step_doubling() {
     let tab = Tableau::from_spec(find("Heun").unwrap());
     let opts = AdaptiveOptions { rtol: 1e-6, atol: vec![1e-9], dense_output: true, ..Default::default() };
-    let run = |out: Result<rkarm_core::adaptive::AdaptiveSolution>| out.unwrap();
+    let run = |out: Result<rkarm_core::integrate::adaptive::AdaptiveSolution>| out.unwrap();
     let ours = run(integrate_adaptive(Heun::new(4), &mut Kepler, (0.0, 3.0), &Y0, &opts, &mut NoEvents, &mut || true));
     let registry = run(integrate_adaptive(
         TableauStepper::new(&tab, 4),

@@ -7,12 +7,12 @@ use num_bigint::BigInt;
 use num_rational::BigRational;
 use num_traits::{One, ToPrimitive, Zero};
 use proptest::prelude::*;
-use rkarm_core::method::RawMethod;
-use rkarm_core::number::{parse_checked, parse_exact, to_f64, MAX_DIGITS, MAX_EXPONENT};
-use rkarm_core::registry::builtin;
-use rkarm_core::steppers::{Stepper, TableauStepper};
-use rkarm_core::system::{LinearSystem, OdeSystem};
-use rkarm_core::tableau::Tableau;
+use rkarm_core::integrate::steppers::{Stepper, TableauStepper};
+use rkarm_core::integrate::system::{LinearSystem, OdeSystem};
+use rkarm_core::methods::number::{parse_checked, parse_exact, to_f64, MAX_DIGITS, MAX_EXPONENT};
+use rkarm_core::methods::registry::builtin;
+use rkarm_core::methods::spec::RawMethod;
+use rkarm_core::methods::tableau::Tableau;
 use rkarm_core::{CoreError, Result};
 
 fn config(cases: u32) -> ProptestConfig {

@@ -4,10 +4,10 @@
 use crate::errors::{guarded, rkarm_error, SignalPoll};
 use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
-use rkarm_core::number::{parse_checked, to_string};
-use rkarm_core::order::exact::{Checker, ScaledTableau};
-use rkarm_core::order::residuals;
-use rkarm_core::trees::TreeSet;
+use rkarm_core::analysis::order::exact::{Checker, ScaledTableau};
+use rkarm_core::analysis::order::residuals;
+use rkarm_core::analysis::trees::TreeSet;
+use rkarm_core::methods::number::{parse_checked, to_string};
 use rkarm_core::BigRational;
 
 /// The largest order for which trees are generated on request (43 012 trees

@@ -10,14 +10,14 @@ use crate::systems::{Builtin, CoreSystem};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use rkarm_core::adaptive::AdaptiveOptions;
 use rkarm_core::control::law::GainRule;
 use rkarm_core::control::metrics::joint_metrics;
 use rkarm_core::control::{
     check_output_size, simulate_limited, BatchOptions, BatchRun, ClosedLoop, Controller, Law, Reference, Stepping,
     Trajectory,
 };
-use rkarm_core::driver::Status;
+use rkarm_core::integrate::adaptive::AdaptiveOptions;
+use rkarm_core::integrate::driver::Status;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
@@ -134,7 +134,7 @@ impl CoreClosedLoop {
     /// for a run made in pieces (the progress bar), checked once for the
     /// whole span; raises the same error `simulate` would.
     #[pyo3(signature = (t0, t1, h = None, adaptive = None, t_eval = None,
-                        max_output_bytes = rkarm_core::driver::DEFAULT_MAX_OUTPUT_BYTES))]
+                        max_output_bytes = rkarm_core::integrate::driver::DEFAULT_MAX_OUTPUT_BYTES))]
     #[allow(clippy::too_many_arguments)]
     fn check_output_size(
         &self,
@@ -156,7 +156,7 @@ impl CoreClosedLoop {
     /// (u: 3n x m; tau, tau_hat, ddtheta: n x m) and the counts; raises
     /// `rkarm.errors.Interrupted` with the partial dict on Ctrl-C.
     #[pyo3(signature = (method, t0, t1, u0, h = None, adaptive = None, t_eval = None,
-                        max_output_bytes = rkarm_core::driver::DEFAULT_MAX_OUTPUT_BYTES))]
+                        max_output_bytes = rkarm_core::integrate::driver::DEFAULT_MAX_OUTPUT_BYTES))]
     #[allow(clippy::too_many_arguments)]
     fn simulate<'py>(
         &self,

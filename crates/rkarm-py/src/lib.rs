@@ -37,10 +37,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(panic_for_testing, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     // the core's limits, read by the Python side rather than copied
-    m.add("MAX_DIGITS", rkarm_core::number::MAX_DIGITS)?;
-    m.add("DEFAULT_MAX_OUTPUT_BYTES", rkarm_core::driver::DEFAULT_MAX_OUTPUT_BYTES)?;
+    m.add("MAX_DIGITS", rkarm_core::methods::number::MAX_DIGITS)?;
+    m.add("DEFAULT_MAX_OUTPUT_BYTES", rkarm_core::integrate::driver::DEFAULT_MAX_OUTPUT_BYTES)?;
     let presets = pyo3::types::PyDict::new(m.py());
-    for (name, c) in rkarm_core::adaptive::PiController::PRESETS {
+    for (name, c) in rkarm_core::integrate::adaptive::PiController::PRESETS {
         presets.set_item(name, (c.safety, c.beta, c.fac_min, c.fac_max))?;
     }
     m.add("STEP_SIZE_CONTROLLERS", presets)?;

@@ -2,13 +2,13 @@
 
 use crate::errors::{guarded, to_py, SignalPoll};
 use pyo3::prelude::*;
-use rkarm_core::method::{parse_table, MethodSpec, RawMethod};
-use rkarm_core::number;
-use rkarm_core::registry;
-use rkarm_core::registry::AnyMethod;
-use rkarm_core::special::files::{checked_family, parse_limiting, parse_mean, LimitingSpec, MeanSpec};
-use rkarm_core::steppers::Scheme;
-use rkarm_core::tableau::Tableau;
+use rkarm_core::integrate::steppers::Scheme;
+use rkarm_core::methods::number;
+use rkarm_core::methods::registry;
+use rkarm_core::methods::registry::AnyMethod;
+use rkarm_core::methods::spec::{parse_table, MethodSpec, RawMethod};
+use rkarm_core::methods::special::files::{checked_family, parse_limiting, parse_mean, LimitingSpec, MeanSpec};
+use rkarm_core::methods::tableau::Tableau;
 use rkarm_core::BigRational;
 use rkarm_core::CoreError;
 use std::sync::Arc;
@@ -60,7 +60,7 @@ impl CoreMethod {
 }
 
 fn q(s: &str) -> BigRational {
-    rkarm_core::number::parse_exact(s).expect("a valid constant")
+    rkarm_core::methods::number::parse_exact(s).expect("a valid constant")
 }
 
 /// The arithmetic-mean (classical) tableau of a nonlinear-mean method's a1..a6.
@@ -154,7 +154,7 @@ impl CoreMethod {
     fn exact_coefficients(&self) -> bool {
         match &self.family {
             Family::Tableau(s) => s.exact_coefficients,
-            Family::Mean(s) => s.a_text.iter().all(|t| !rkarm_core::number::is_decimal(t)),
+            Family::Mean(s) => s.a_text.iter().all(|t| !rkarm_core::methods::number::is_decimal(t)),
             Family::Limiting(s) => s.tolerance.is_none(),
         }
     }

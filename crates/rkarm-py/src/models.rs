@@ -12,11 +12,11 @@ use std::sync::Mutex;
 use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
+use rkarm_core::integrate::system::OdeSystem;
 use rkarm_core::models::{
     absolute_to_relative, relative_to_absolute, torque_absolute_to_relative, torque_relative_to_absolute, Algorithm,
     ChainWorkspace, FreeArm, Linearizer, PlanarChain,
 };
-use rkarm_core::system::OdeSystem;
 use rkarm_core::{CoreError, Result as CoreResult};
 
 use crate::errors::{guarded, rkarm_error, to_py};

@@ -10,13 +10,15 @@ use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyFloat, PyList, PyString, PyTuple};
-use rkarm_core::adaptive::{
+use rkarm_core::integrate::adaptive::{
     integrate_adaptive, AdaptiveOptions, AdaptiveSolution, Estimator, Events, LinearEvent, LinearEvents, PiController,
 };
-use rkarm_core::dense::DenseSegments;
-use rkarm_core::driver::{integrate_fixed, FixedOptions, Output, Solution, Status, DEFAULT_MAX_OUTPUT_BYTES, FINISHED};
-use rkarm_core::special::limiting::SecondDerivative;
-use rkarm_core::system::OdeSystem;
+use rkarm_core::integrate::dense::DenseSegments;
+use rkarm_core::integrate::driver::{
+    integrate_fixed, FixedOptions, Output, Solution, Status, DEFAULT_MAX_OUTPUT_BYTES, FINISHED,
+};
+use rkarm_core::integrate::steppers::SecondDerivative;
+use rkarm_core::integrate::system::OdeSystem;
 use rkarm_core::with_stepper;
 use rkarm_core::CoreError;
 

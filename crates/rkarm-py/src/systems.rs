@@ -5,7 +5,7 @@ use crate::errors::{rkarm_error, to_py};
 use numpy::{PyArray1, PyArrayDescrMethods, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
-use rkarm_core::system::{self, OdeSystem};
+use rkarm_core::integrate::system::{self, OdeSystem};
 use rkarm_core::CoreError;
 
 /// The built-in systems, one enum so that the driver is monomorphic.

@@ -10,10 +10,10 @@ use super::closed_loop::ClosedLoop;
 use super::lanes::{grid_picks, lane_width, run_pack, PackPlan};
 use super::metrics::{JointMetrics, MetricsAccumulator};
 use super::simulate::{simulate, Stepping, Trajectory};
-use crate::driver::FixedGrid;
-use crate::driver::Status;
 use crate::error::{CoreError, Result};
-use crate::steppers::Scheme;
+use crate::integrate::driver::FixedGrid;
+use crate::integrate::driver::Status;
+use crate::integrate::steppers::Scheme;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
@@ -63,7 +63,7 @@ pub fn simulate_batch(
     }
     if let Some(ts) = opts.t_eval {
         // once for every run and path (a single run checks the same in simulate)
-        crate::driver::validate_t_eval(ts, opts.span, 1e-12)?;
+        crate::integrate::driver::validate_t_eval(ts, opts.span, 1e-12)?;
     }
     let plan = PackPlan::new(scheme, opts);
     let width = if plan.is_some() { lane_width() } else { 0 };

@@ -15,9 +15,9 @@
 
 use super::law::{apply_limit, Controller, Law, LawScratch};
 use crate::error::{CoreError, Result};
+use crate::integrate::system::OdeSystem;
 use crate::models::lanes::{as_f64, as_f64_mut, as_f64_pairs_mut, as_lanes, as_lanes_mut, has_fma};
 use crate::models::{trig, ChainWorkspace, Lanes, PlanarChain, Real};
-use crate::system::OdeSystem;
 
 /// Joint rates beyond this (rad/s) count as divergence: the run stops there
 /// with a message and keeps what it computed.

@@ -27,10 +27,10 @@ use super::law::Law;
 use super::metrics::MetricsAccumulator;
 use super::reference::Reference;
 use super::simulate::{Stepping, RUN_FINISHED};
-use crate::driver::{interrupted_message, validate, FixedGrid, Output, Status, SAME_POINT};
+use crate::integrate::driver::{interrupted_message, validate, FixedGrid, Output, Status, SAME_POINT};
+use crate::integrate::steppers::Scheme;
+use crate::methods::tableau::Tableau;
 use crate::models::{trig, Lanes, PlanarChain, Real};
-use crate::steppers::Scheme;
-use crate::tableau::Tableau;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Runs per pack with AVX-512 and with AVX2: three vectors per number, so
@@ -383,8 +383,8 @@ impl<const N: usize> PackRecords<N> {
     }
 }
 
-/// The fixed-step driver's loop ([`crate::driver::integrate_fixed`] with the
-/// stepper of [`crate::steppers::TableauStepper`]: the same grid, stage sums and
+/// The fixed-step driver's loop ([`crate::integrate::driver::integrate_fixed`] with the
+/// stepper of [`crate::integrate::steppers::TableauStepper`]: the same grid, stage sums and
 /// counts) over a pack, recording every step into the metrics.
 #[inline(always)]
 fn step_pack<const N: usize, L: LinkCount>(

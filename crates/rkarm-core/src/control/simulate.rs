@@ -4,15 +4,15 @@
 //! every recorded time.
 
 use super::closed_loop::{ClosedLoop, StepOutputs};
-use crate::adaptive::{integrate_adaptive, AdaptiveOptions, NoEvents};
-use crate::driver::{
+use crate::error::{CoreError, Result};
+use crate::integrate::adaptive::{integrate_adaptive, AdaptiveOptions, NoEvents};
+use crate::integrate::driver::{
     integrate_fixed, interrupted_message, output_too_large, FixedGrid, FixedOptions, Output, Status,
     DEFAULT_MAX_OUTPUT_BYTES,
 };
-use crate::error::{CoreError, Result};
-use crate::special::limiting::SecondDerivative;
-use crate::steppers::Scheme;
-use crate::system::OdeSystem;
+use crate::integrate::steppers::Scheme;
+use crate::integrate::steppers::SecondDerivative;
+use crate::integrate::system::OdeSystem;
 use crate::with_stepper;
 
 /// Fixed steps of h, or error control.
@@ -102,7 +102,7 @@ pub fn simulate_limited(
         ));
     }
     if let Some(ts) = t_eval {
-        crate::driver::validate_t_eval(ts, (t0, t1), 1e-12)?;
+        crate::integrate::driver::validate_t_eval(ts, (t0, t1), 1e-12)?;
     }
     if let Stepping::Fixed { h } = stepping {
         if !(h.is_finite() && *h > 0.0) {
@@ -283,7 +283,7 @@ struct Limits<'a> {
 }
 
 /// The up-front output check of [`simulate_limited`]: the records a run makes
-/// at least ([`known_records`]) must fit in `max_output_bytes`. Public so that
+/// at least (`known_records`) must fit in `max_output_bytes`. Public so that
 /// a caller that runs a simulation in pieces checks the whole run once.
 pub fn check_output_size(
     sys: &ClosedLoop,

@@ -3,11 +3,11 @@
 //! error dynamics, torque limits, sampling, divergence.
 
 use super::*;
-use crate::driver::Status;
+use crate::integrate::driver::Status;
+use crate::integrate::steppers::Scheme;
+use crate::methods::registry::find;
+use crate::methods::tableau::Tableau;
 use crate::models::{ChainWorkspace, PlanarChain};
-use crate::registry::find;
-use crate::steppers::Scheme;
-use crate::tableau::Tableau;
 
 fn rk4() -> Scheme {
     Scheme::Tableau(Tableau::from_spec(find("RK4").unwrap()))

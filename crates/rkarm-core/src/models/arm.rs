@@ -9,7 +9,7 @@ use super::chain::{check_len, PlanarChain};
 use super::forward::{Algorithm, ChainWorkspace};
 use super::linearize::Linearizer;
 use crate::error::{CoreError, Result};
-use crate::system::OdeSystem;
+use crate::integrate::system::OdeSystem;
 
 /// A [`PlanarChain`] driven by constant tau. `rhs` allocates nothing.
 #[derive(Debug, Clone)]

@@ -25,7 +25,7 @@
 //! absolute <-> relative angles, rates and torques; `two_link` the closed
 //! forms for two links, which both dynamics use there; [`linearize`] exact
 //! Jacobian-vector products and Jacobians of the state derivative by dual
-//! numbers; [`arm`] the free arm as an [`OdeSystem`](crate::system::OdeSystem);
+//! numbers; [`arm`] the free arm as an [`OdeSystem`](crate::integrate::system::OdeSystem);
 //! [`lanes`] the arithmetic the closed loop shares between one run and a pack
 //! of runs in SIMD lanes; [`trig`] a vectorised sin/cos.
 //!

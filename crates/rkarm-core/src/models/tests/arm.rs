@@ -2,10 +2,10 @@
 
 use super::super::{ChainWorkspace, FreeArm};
 use super::{random_chain, random_state, rk4, Rng, ALGORITHMS};
-use crate::driver::{integrate_fixed, Output};
-use crate::registry::find;
-use crate::system::OdeSystem;
-use crate::tableau::Tableau;
+use crate::integrate::driver::{integrate_fixed, Output};
+use crate::integrate::system::OdeSystem;
+use crate::methods::registry::find;
+use crate::methods::tableau::Tableau;
 
 #[test]
 fn rhs_is_rates_then_forward_dynamics() {
@@ -38,11 +38,11 @@ fn crate_driver_with_rk4_matches_a_hand_written_rk4() {
     let tab = Tableau::from_spec(find("RK4").unwrap());
     let mut arm = FreeArm::new(chain.clone(), tau.clone()).unwrap();
     let sol = integrate_fixed(
-        crate::steppers::TableauStepper::new(&tab, 2 * n),
+        crate::integrate::steppers::TableauStepper::new(&tab, 2 * n),
         &mut arm,
         (0.0, h * steps as f64),
         &y0,
-        &crate::driver::FixedOptions::new(h, Output::EveryStep),
+        &crate::integrate::driver::FixedOptions::new(h, Output::EveryStep),
         &mut || true,
     )
     .unwrap();

@@ -4,7 +4,7 @@
 use super::super::{FreeArm, PlanarChain};
 use super::{rk4, Rng, ALGORITHMS};
 use crate::error::Result;
-use crate::system::OdeSystem;
+use crate::integrate::system::OdeSystem;
 
 /// max_t |E(t) - E(0)| of an RK4 run of `sys` with step h up to t_end,
 /// measuring E with `energy(theta, theta')`.

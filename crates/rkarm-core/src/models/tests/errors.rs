@@ -5,7 +5,7 @@ use super::super::{
 };
 use super::ALGORITHMS;
 use crate::error::CoreError;
-use crate::system::OdeSystem;
+use crate::integrate::system::OdeSystem;
 
 fn arg_of<T: std::fmt::Debug>(r: crate::Result<T>) -> String {
     match r {

@@ -13,7 +13,7 @@ mod pendulum;
 mod timing;
 
 use super::{Algorithm, PlanarChain};
-use crate::system::OdeSystem;
+use crate::integrate::system::OdeSystem;
 
 /// Every forward-dynamics algorithm (at n = 2, `Auto` is the closed form, the others are not).
 pub(super) const ALGORITHMS: [Algorithm; 3] = [Algorithm::Auto, Algorithm::ArticulatedBody, Algorithm::MassMatrix];

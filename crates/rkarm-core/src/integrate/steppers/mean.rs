@@ -1,10 +1,10 @@
 //! The stepper of RK4 on nonlinear means ([`MeanScheme`]; the method and
-//! its guard are described in [`crate::special::means`]).
+//! its guard are described in [`crate::methods::special::means`]).
 
 use super::{Counters, Stages, Stepper};
 use crate::error::Result;
-use crate::special::means::MeanScheme;
-use crate::system::OdeSystem;
+use crate::integrate::system::OdeSystem;
+use crate::methods::special::means::MeanScheme;
 
 #[derive(Debug, Clone)]
 pub struct MeanStepper<'s> {

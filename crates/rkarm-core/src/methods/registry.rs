@@ -1,8 +1,8 @@
 //! The built-in methods: every `methods/*.toml` file, embedded at build time.
 
 use crate::error::{CoreError, Result};
-use crate::method::{parse_table, MethodSpec, RawMethod};
-use crate::special::files::{checked_family, parse_limiting, parse_mean, LimitingSpec, MeanSpec};
+use crate::methods::spec::{parse_table, MethodSpec, RawMethod};
+use crate::methods::special::files::{checked_family, parse_limiting, parse_mean, LimitingSpec, MeanSpec};
 use std::sync::OnceLock;
 
 include!(concat!(env!("OUT_DIR"), "/builtin_methods.rs"));

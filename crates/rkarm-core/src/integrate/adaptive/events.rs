@@ -1,8 +1,8 @@
 //! Events: functions g_i(t, y) whose sign changes are located on each
 //! accepted step's polynomial, and may stop the run.
 
-use crate::dense::DenseSegments;
 use crate::error::Result;
+use crate::integrate::dense::DenseSegments;
 
 /// Event functions g_i(t, y), located where they change sign.
 pub trait Events {

@@ -3,11 +3,11 @@
 
 use super::limiting::LimitingScheme;
 use super::means::{Mean, MeanScheme};
+use crate::analysis::order::exact::{Checker, ScaledTableau};
+use crate::analysis::trees::TreeSet;
 use crate::error::{CoreError, Result};
-use crate::method::MAX_CHECKED_ORDER;
-use crate::number::{abs, f64_problem, is_decimal, parse_checked, to_f64};
-use crate::order::exact::{Checker, ScaledTableau};
-use crate::trees::TreeSet;
+use crate::methods::number::{abs, f64_problem, is_decimal, parse_checked, to_f64};
+use crate::methods::spec::MAX_CHECKED_ORDER;
 use num_rational::BigRational;
 use num_traits::{One, Zero};
 use toml::{Table, Value};

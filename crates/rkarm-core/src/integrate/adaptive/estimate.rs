@@ -1,6 +1,6 @@
 //! The scaled norms of a trial step's error estimate.
 
-use crate::steppers::ErrorEstimate;
+use crate::integrate::steppers::ErrorEstimate;
 
 /// The tolerances of a run: rtol, and atol per component.
 pub(crate) struct Tolerances {

@@ -9,7 +9,7 @@
 //! taken of |ab| (or of the sum of squares) and given the common sign of a and
 //! b. The guard ("sign" rule, docs/nonlinear-means.md): for every mean but the
 //! arithmetic one, a pair of slopes of opposite signs (a b < 0) uses (a + b)/2
-//! instead, and the replacement is counted (`crate::steppers::MeanStepper`'s `mean_fallbacks`); a = b = 0
+//! instead, and the replacement is counted (`crate::integrate::steppers::MeanStepper`'s `mean_fallbacks`); a = b = 0
 //! gives 0. Every value is then between a and b. (A rule that fell back only
 //! where a + b = 0 would let the harmonic-type means return values far outside
 //! [a, b] for slopes of opposite signs, e.g. HM(-0.0124, 0.0126) = -1.41.)

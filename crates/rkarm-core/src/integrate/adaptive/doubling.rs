@@ -2,8 +2,8 @@
 //! step of h against two of h/2.
 
 use crate::error::Result;
-use crate::steppers::{Counters, ErrorEstimate, Stages, Stepper};
-use crate::system::OdeSystem;
+use crate::integrate::steppers::{Counters, ErrorEstimate, Stages, Stepper};
+use crate::integrate::system::OdeSystem;
 
 /// A stepper with step doubling's error estimate: the two half steps are the
 /// solution (their error is estimated as (y_half - y_full) / (2^p - 1)), and

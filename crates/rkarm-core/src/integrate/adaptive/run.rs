@@ -5,11 +5,11 @@ use super::events::EventTracker;
 use super::start::initial_step;
 use super::step_size::StepSizeController;
 use super::{AdaptiveOptions, AdaptiveSolution, Events, ADAPTIVE_REMEDIES};
-use crate::dense::DenseSegments;
-use crate::driver::{Solution, Status};
 use crate::error::{CoreError, Result};
-use crate::steppers::Stepper;
-use crate::system::OdeSystem;
+use crate::integrate::dense::DenseSegments;
+use crate::integrate::driver::{Solution, Status};
+use crate::integrate::steppers::Stepper;
+use crate::integrate::system::OdeSystem;
 
 /// The number of state values reserved for the output of a run at its start
 /// (1 KiB).
@@ -260,7 +260,7 @@ impl<'a, K: Stepper> Loop<'a, K> {
             t = t_new;
             if stop_at.is_none() && !last && self.output_bytes() > opts.max_output_bytes {
                 let bytes = self.output_bytes() as f64;
-                let e = crate::driver::output_too_large(
+                let e = crate::integrate::driver::output_too_large(
                     bytes,
                     opts.max_output_bytes,
                     &format!("the {} points recorded up to t = {t}", self.out.sol.t.len()),
@@ -277,14 +277,14 @@ impl<'a, K: Stepper> Loop<'a, K> {
             }
             if last {
                 self.out.sol.status = Status::Finished;
-                self.out.sol.message = crate::driver::FINISHED.to_string();
+                self.out.sol.message = crate::integrate::driver::FINISHED.to_string();
                 self.out.sol.t_stop = self.t1;
                 break;
             }
             h = (h.abs() * factor).min(self.hmax) * self.dir;
             if self.out.naccept.is_multiple_of(1024) && !keep_going() {
                 self.out.sol.status = Status::Interrupted;
-                self.out.sol.message = crate::driver::interrupted_message(t);
+                self.out.sol.message = crate::integrate::driver::interrupted_message(t);
                 self.out.sol.t_stop = t;
                 break;
             }

@@ -5,7 +5,7 @@
 
 use super::sums::linear_combination;
 use crate::error::Result;
-use crate::system::OdeSystem;
+use crate::integrate::system::OdeSystem;
 
 /// Stage derivatives k_i, stage-major (k[i*n .. (i+1)*n]), with the stage
 /// state y + h sum_j a_ij k_j after them in the same allocation (a short

@@ -7,8 +7,8 @@
 //! interpolation), and the uniform grid is otherwise kept.
 
 use crate::error::{CoreError, Result};
-use crate::steppers::{Counters, Stepper};
-use crate::system::OdeSystem;
+use crate::integrate::steppers::{Counters, Stepper};
+use crate::integrate::system::OdeSystem;
 
 /// What the integration records.
 #[derive(Debug, Clone)]
@@ -360,10 +360,10 @@ pub fn integrate_fixed<K: Stepper, S: OdeSystem + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::registry::find;
-    use crate::steppers::TableauStepper;
-    use crate::system::LinearSystem;
-    use crate::tableau::Tableau;
+    use crate::integrate::steppers::TableauStepper;
+    use crate::integrate::system::LinearSystem;
+    use crate::methods::registry::find;
+    use crate::methods::tableau::Tableau;
 
     fn scheme(name: &str) -> Tableau {
         Tableau::from_spec(find(name).unwrap())

@@ -5,7 +5,7 @@
 //! and Phi(u) .* (A Phi(v)) for t = u * v; the elementary weight is b . Phi(t),
 //! and the order condition is b . Phi(t) = 1 / gamma(t).
 
-use crate::trees::TreeSet;
+use crate::analysis::trees::TreeSet;
 use num_traits::{FromPrimitive, Num};
 
 /// Residuals b . Phi(t) - 1/gamma(t) for every tree in `set`, in index order.
@@ -83,7 +83,7 @@ mod tests {
     use num_rational::BigRational;
 
     fn q(s: &str) -> BigRational {
-        crate::number::parse_exact(s).unwrap()
+        crate::methods::number::parse_exact(s).unwrap()
     }
 
     fn rk4() -> (Vec<Vec<BigRational>>, Vec<BigRational>) {
@@ -107,8 +107,8 @@ mod tests {
         // the tall tree [[[[τ]]]] of order 5: b A^3 c = 1/24 * 0 ... known value 0 vs 1/120
         let float_r = residuals(
             &set,
-            &a.iter().map(|r| r.iter().map(crate::number::to_f64).collect()).collect::<Vec<Vec<f64>>>(),
-            &b.iter().map(crate::number::to_f64).collect::<Vec<f64>>(),
+            &a.iter().map(|r| r.iter().map(crate::methods::number::to_f64).collect()).collect::<Vec<Vec<f64>>>(),
+            &b.iter().map(crate::methods::number::to_f64).collect::<Vec<f64>>(),
         );
         let pf = order_from_residuals(&set, &float_r, |x: &f64| x.abs() < 1e-14);
         assert_eq!(pf, 4);
@@ -120,7 +120,7 @@ mod tests {
 /// Psi(u * v) = Psi(u) .* (D A) Psi(v), so no gcd is ever taken. This is what
 /// makes the exact check of a 16-stage method with 40-digit decimals fast.
 pub mod exact {
-    use crate::trees::TreeSet;
+    use crate::analysis::trees::TreeSet;
     use num_bigint::BigInt;
     use num_integer::Integer;
     use num_rational::BigRational;
@@ -359,8 +359,8 @@ pub mod exact {
 mod exact_tests {
     use super::exact::{Checker, ScaledTableau};
     use super::residuals;
-    use crate::registry::find;
-    use crate::trees::TreeSet;
+    use crate::analysis::trees::TreeSet;
+    use crate::methods::registry::find;
 
     #[test]
     fn scaled_integers_agree_with_rational_residuals() {

@@ -7,10 +7,11 @@
 //! ODEs I, sec. II.4 and the code dopri5.f): with its default constants it
 //! reproduces that code's step counts.
 //!
-//! Its parts: [`run`] the loop (accept or reject, output, limits);
-//! [`step_size`] the step-size controllers; [`estimate`] the error norms;
-//! [`doubling`] step doubling around any stepper; [`start`] the starting
-//! step; [`events`] the event functions and their roots.
+//! Its parts (private modules, their types re-exported here): `run` the loop
+//! (accept or reject, output, limits); `step_size` the step-size controllers
+//! ([`StepSizeController`], [`PiController`]); `estimate` the error norms;
+//! `doubling` step doubling around any stepper ([`StepDoubling`]); `start`
+//! the starting step; `events` the event functions and their roots ([`Events`]).
 
 mod doubling;
 mod estimate;
@@ -23,11 +24,11 @@ pub use doubling::StepDoubling;
 pub use events::{Events, LinearEvent, LinearEvents, NoEvents};
 pub use step_size::{PiController, PiState, StepSizeController};
 
-use crate::dense::DenseSegments;
-use crate::driver::Solution;
 use crate::error::{CoreError, Result};
-use crate::steppers::{ErrorEstimate, Stepper};
-use crate::system::OdeSystem;
+use crate::integrate::dense::DenseSegments;
+use crate::integrate::driver::Solution;
+use crate::integrate::steppers::{ErrorEstimate, Stepper};
+use crate::integrate::system::OdeSystem;
 use run::Loop;
 
 /// How the local error is estimated.
@@ -95,7 +96,7 @@ impl Default for AdaptiveOptions {
             estimator: Estimator::Auto,
             t_eval: None,
             dense_output: false,
-            max_output_bytes: crate::driver::DEFAULT_MAX_OUTPUT_BYTES,
+            max_output_bytes: crate::integrate::driver::DEFAULT_MAX_OUTPUT_BYTES,
         }
     }
 }
@@ -144,7 +145,7 @@ fn validate(n: usize, t0: f64, t1: f64, y0: &[f64], o: &AdaptiveOptions) -> Resu
     if y0.len() != n {
         return Err(CoreError::invalid("y0", format!("has {} components but the system has dimension {n}", y0.len())));
     }
-    crate::driver::validate_span(t0, t1, y0)?;
+    crate::integrate::driver::validate_span(t0, t1, y0)?;
     if !(o.rtol.is_finite() && o.rtol > 0.0) {
         return Err(CoreError::invalid("rtol", format!("must be positive and finite, got {}", o.rtol)));
     }
@@ -177,7 +178,7 @@ fn validate(n: usize, t0: f64, t1: f64, y0: &[f64], o: &AdaptiveOptions) -> Resu
     }
     o.controller.validate()?;
     if let Some(ts) = &o.t_eval {
-        crate::driver::validate_t_eval(ts, (t0, t1), 1e-12)?;
+        crate::integrate::driver::validate_t_eval(ts, (t0, t1), 1e-12)?;
     }
     check_known_output(n, t0, t1, o)
 }
@@ -199,7 +200,7 @@ fn check_known_output(n: usize, t0: f64, t1: f64, o: &AdaptiveOptions) -> Result
     }
     if bytes > o.max_output_bytes as f64 {
         let what = format!("at least {points:.4e} recorded points of {} values (t and the state)", n + 1);
-        return Err(crate::driver::output_too_large(bytes, o.max_output_bytes, &what, ADAPTIVE_REMEDIES));
+        return Err(crate::integrate::driver::output_too_large(bytes, o.max_output_bytes, &what, ADAPTIVE_REMEDIES));
     }
     Ok(())
 }
@@ -207,9 +208,9 @@ fn check_known_output(n: usize, t0: f64, t1: f64, o: &AdaptiveOptions) -> Result
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::registry::find;
-    use crate::steppers::TableauStepper;
-    use crate::tableau::Tableau;
+    use crate::integrate::steppers::TableauStepper;
+    use crate::methods::registry::find;
+    use crate::methods::tableau::Tableau;
 
     /// The restricted three-body problem: Arenstorf's periodic orbit
     /// (Hairer, Norsett, Wanner, Solving ODEs I, sec. II.0, eq. (0.1)).

@@ -3,7 +3,7 @@
 //! for a method's own continuous extension, or the cubic Hermite polynomial
 //! through (y_n, f_n) and (y_n+1, f_n+1) otherwise.
 
-use crate::tableau::DenseTableau;
+use crate::methods::tableau::DenseTableau;
 
 /// All the step polynomials of a run (or just the current step's).
 #[derive(Debug, Clone, Default)]

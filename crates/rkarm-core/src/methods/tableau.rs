@@ -1,7 +1,7 @@
 //! The floating-point form of a method that the stepper runs.
 
-use crate::method::MethodSpec;
-use crate::number::{is_decimal, to_f64};
+use crate::methods::number::{is_decimal, to_f64};
+use crate::methods::spec::MethodSpec;
 use num_rational::BigRational;
 use num_traits::{One, Zero};
 
@@ -57,7 +57,7 @@ impl Tableau {
             |texts: &[String], xs: &[BigRational]| texts.iter().zip(xs).map(|(t, x)| value(t, x)).collect::<Vec<f64>>();
         let dense = m.dense.as_ref().map(|d| {
             let tol = m.tolerance.clone().unwrap_or_else(BigRational::zero);
-            let close = |x: &BigRational, y: &BigRational| crate::number::abs(&(x - y)) <= tol;
+            let close = |x: &BigRational, y: &BigRational| crate::methods::number::abs(&(x - y)) <= tol;
             DenseTableau {
                 order: d.order,
                 degree: d.p.first().map_or(0, Vec::len),

@@ -1,10 +1,10 @@
 //! A method as exact data: parsed from a method file (see docs/method-format.md)
 //! or from arrays, validated, and with its order *computed* over rooted trees.
 
+use crate::analysis::order::exact::{Checker, ScaledTableau};
+use crate::analysis::trees::TreeSet;
 use crate::error::{CoreError, Result};
-use crate::number::{abs, f64_problem, is_decimal, parse_checked, parse_exact, short};
-use crate::order::exact::{Checker, ScaledTableau};
-use crate::trees::TreeSet;
+use crate::methods::number::{abs, f64_problem, is_decimal, parse_checked, parse_exact, short};
 use num_rational::BigRational;
 use num_traits::{One, Zero};
 use toml::{Table, Value};
@@ -539,11 +539,11 @@ impl Builder<'_> {
 /// An exact value for a message: "p/q" when short, else its f64 value
 /// (a sum of 40-digit decimals can have hundreds of digits).
 fn brief(x: &BigRational) -> String {
-    let exact = crate::number::to_string(x);
+    let exact = crate::methods::number::to_string(x);
     if exact.len() <= 40 {
         exact
     } else {
-        format!("{:e} (a ratio of {} digits)", crate::number::to_f64(x), exact.len())
+        format!("{:e} (a ratio of {} digits)", crate::methods::number::to_f64(x), exact.len())
     }
 }
 

@@ -4,7 +4,7 @@
 //! formulas), and [`Scheme`], a method of any family in floating point.
 //!
 //! The drivers are generic over the stepper (static dispatch: the step is
-//! inlined into the loop); [`with_stepper!`] makes the stepper of a scheme
+//! inlined into the loop); [`crate::with_stepper!`] makes the stepper of a scheme
 //! once, at the driver's entry. A family's own options (the limiting
 //! formulas' y'' source) are its stepper's constructor arguments, so the
 //! drivers never see them.
@@ -15,16 +15,16 @@ mod stages;
 pub(crate) mod sums;
 mod tableau;
 
-pub use limiting::LimitingStepper;
+pub use limiting::{LimitingStepper, SecondDerivative};
 pub use mean::MeanStepper;
 pub use stages::Stages;
 pub use tableau::TableauStepper;
 
 use crate::error::{CoreError, Result};
-use crate::special::limiting::LimitingScheme;
-use crate::special::means::MeanScheme;
-use crate::system::OdeSystem;
-use crate::tableau::Tableau;
+use crate::integrate::system::OdeSystem;
+use crate::methods::special::limiting::LimitingScheme;
+use crate::methods::special::means::MeanScheme;
+use crate::methods::tableau::Tableau;
 
 /// A method of any family, in floating point.
 #[derive(Debug, Clone)]
@@ -207,16 +207,16 @@ pub(crate) fn no_error_estimate() -> CoreError {
 macro_rules! with_stepper {
     ($scheme:expr, $n:expr, $second:expr, |$k:ident| $body:expr) => {
         match $scheme {
-            $crate::steppers::Scheme::Tableau(tab) => {
-                let $k = $crate::steppers::TableauStepper::new(tab, $n);
+            $crate::integrate::steppers::Scheme::Tableau(tab) => {
+                let $k = $crate::integrate::steppers::TableauStepper::new(tab, $n);
                 $body
             }
-            $crate::steppers::Scheme::Mean(m) => {
-                let $k = $crate::steppers::MeanStepper::new(m, $n);
+            $crate::integrate::steppers::Scheme::Mean(m) => {
+                let $k = $crate::integrate::steppers::MeanStepper::new(m, $n);
                 $body
             }
-            $crate::steppers::Scheme::Limiting(l) => {
-                let $k = $crate::steppers::LimitingStepper::new(l, $n, $second);
+            $crate::integrate::steppers::Scheme::Limiting(l) => {
+                let $k = $crate::integrate::steppers::LimitingStepper::new(l, $n, $second);
                 $body
             }
         }

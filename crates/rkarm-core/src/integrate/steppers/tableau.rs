@@ -3,8 +3,8 @@
 use super::sums::combination_with_errors;
 use super::{no_error_estimate, ErrorEstimate, Stages, Stepper};
 use crate::error::Result;
-use crate::system::OdeSystem;
-use crate::tableau::Tableau;
+use crate::integrate::system::OdeSystem;
+use crate::methods::tableau::Tableau;
 
 #[derive(Debug, Clone)]
 pub struct TableauStepper<'t> {

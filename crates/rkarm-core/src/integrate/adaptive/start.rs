@@ -1,7 +1,7 @@
 //! Hairer's starting step.
 
 use crate::error::Result;
-use crate::system::OdeSystem;
+use crate::integrate::system::OdeSystem;
 
 /// Hairer's starting step (dopri5.f, HINIT): an explicit Euler step probes the
 /// second derivative; h^order * max(|f0|, |f'|) = 0.01 in the scaled norm.

@@ -370,7 +370,7 @@ mod tests {
     }
 
     /// The stepper of a tableau for the scalar test problems.
-    fn one(tab: &Tableau) -> TableauStepper<'_> {
+    fn one(tab: &Tableau) -> TableauStepper<&Tableau> {
         TableauStepper::new(tab, 1)
     }
 

@@ -8,7 +8,8 @@
 //! reproduces that code's step counts.
 //!
 //! Its parts (private modules, their types re-exported here): `run` the loop
-//! (accept or reject, output, limits); `step_size` the step-size controllers
+//! ([`AdaptiveRun`]: one accepted step at a time, accept or reject, output,
+//! limits); `step_size` the step-size controllers
 //! ([`StepSizeController`], [`PiController`]); `estimate` the error norms;
 //! `doubling` step doubling around any stepper ([`StepDoubling`]); `start`
 //! the starting step; `events` the event functions and their roots ([`Events`]).
@@ -22,6 +23,7 @@ mod step_size;
 
 pub use doubling::StepDoubling;
 pub use events::{Events, LinearEvent, LinearEvents, NoEvents};
+pub use run::AdaptiveRun;
 pub use step_size::{PiController, PiState, StepSizeController};
 
 use crate::error::{CoreError, Result};
@@ -29,7 +31,7 @@ use crate::integrate::dense::DenseSegments;
 use crate::integrate::driver::Solution;
 use crate::integrate::steppers::{ErrorEstimate, Stepper};
 use crate::integrate::system::OdeSystem;
-use run::Loop;
+use std::borrow::Borrow;
 
 /// How the local error is estimated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -120,25 +122,56 @@ pub struct AdaptiveSolution {
 pub fn integrate_adaptive<K: Stepper + Clone, S: OdeSystem + ?Sized, E: Events + ?Sized>(
     stepper: K,
     sys: &mut S,
-    (t0, t1): (f64, f64),
+    span: (f64, f64),
     y0: &[f64],
     opts: &AdaptiveOptions,
     events: &mut E,
     keep_going: &mut dyn FnMut() -> bool,
 ) -> Result<AdaptiveSolution> {
+    Ok(match start_adaptive(stepper, sys, span, y0, opts, events, true)? {
+        StartedRun::Own(run) => run.run(sys, events, keep_going),
+        StartedRun::Doubled(run) => run.run(sys, events, keep_going),
+    })
+}
+
+/// An adaptive run, started: with the stepper's own error estimate, or with
+/// step doubling around it.
+pub enum StartedRun<K, O> {
+    Own(AdaptiveRun<K, O>),
+    Doubled(AdaptiveRun<StepDoubling<K>, O>),
+}
+
+/// Check the arguments and start an adaptive run from (t0, y0) towards t1,
+/// to be advanced with [`AdaptiveRun::step`]: the checks and the choice of
+/// error estimate of [`integrate_adaptive`]. `record`: whether the accepted
+/// steps are kept in the solution (a run that records nothing is not held
+/// to the output limit).
+pub fn start_adaptive<K: Stepper + Clone, S: OdeSystem + ?Sized, E: Events + ?Sized, O: Borrow<AdaptiveOptions>>(
+    stepper: K,
+    sys: &mut S,
+    (t0, t1): (f64, f64),
+    y0: &[f64],
+    opts: O,
+    events: &mut E,
+    record: bool,
+) -> Result<StartedRun<K, O>> {
     let n = sys.dim();
-    validate(n, t0, t1, y0, opts)?;
-    let doubling = match opts.estimator {
+    validate(n, t0, t1, y0, opts.borrow())?;
+    if record {
+        check_known_output(n, t0, t1, opts.borrow())?;
+    }
+    let doubling = match opts.borrow().estimator {
         Estimator::StepDoubling { extrapolate } => Some(extrapolate),
         Estimator::Auto => (stepper.error_estimate() == ErrorEstimate::None).then_some(false),
     };
-    match doubling {
+    let span = (t0, t1);
+    Ok(match doubling {
         Some(extrapolate) => {
-            let doubled = StepDoubling::new(stepper, n, extrapolate);
-            Loop::new(doubled, true, (t0, t1), opts, n, events.count()).run(sys, y0, events, keep_going)
+            let doubled = (StepDoubling::new(stepper, n, extrapolate), true);
+            StartedRun::Doubled(AdaptiveRun::start(doubled, sys, span, y0, opts, events, record)?)
         }
-        None => Loop::new(stepper, false, (t0, t1), opts, n, events.count()).run(sys, y0, events, keep_going),
-    }
+        None => StartedRun::Own(AdaptiveRun::start((stepper, false), sys, span, y0, opts, events, record)?),
+    })
 }
 
 fn validate(n: usize, t0: f64, t1: f64, y0: &[f64], o: &AdaptiveOptions) -> Result<()> {
@@ -180,7 +213,7 @@ fn validate(n: usize, t0: f64, t1: f64, y0: &[f64], o: &AdaptiveOptions) -> Resu
     if let Some(ts) = &o.t_eval {
         crate::integrate::driver::validate_t_eval(ts, (t0, t1), 1e-12)?;
     }
-    check_known_output(n, t0, t1, o)
+    Ok(())
 }
 
 /// The ways to record less in an adaptive run.
@@ -261,5 +294,54 @@ mod tests {
         for (a, b) in y.iter().zip(reference) {
             assert!((a - b).abs() < 1e-9, "{a} vs {b}");
         }
+    }
+
+    /// A run stepped from outside, recording nothing, takes the steps of the
+    /// whole run and builds, when asked, each step's polynomial as the whole
+    /// run's dense output has it (DOP853: its own extension, with extra
+    /// stages; RK4 by step doubling: cubic Hermite).
+    #[test]
+    fn a_run_stepped_from_outside_takes_the_whole_runs_steps() {
+        for name in ["DOP853", "RK4", "DOPRI5"] {
+            let tab = Tableau::from_spec(find(name).unwrap());
+            let opts = AdaptiveOptions { rtol: 1e-8, atol: vec![1e-8], dense_output: true, ..Default::default() };
+            let (span, stepper) = ((0.0, PERIOD), TableauStepper::new(&tab, 4));
+            let whole =
+                integrate_adaptive(stepper.clone(), &mut Arenstorf, span, &Y0, &opts, &mut NoEvents, &mut || true)
+                    .unwrap();
+            match start_adaptive(stepper, &mut Arenstorf, span, &Y0, &opts, &mut NoEvents, false).unwrap() {
+                StartedRun::Own(run) => check_steps(run, &whole),
+                StartedRun::Doubled(run) => {
+                    assert_eq!(name, "RK4", "only RK4 has no embedded pair");
+                    check_steps(run, &whole)
+                }
+            }
+        }
+    }
+
+    fn check_steps<K: Stepper>(mut run: AdaptiveRun<K, &AdaptiveOptions>, whole: &AdaptiveSolution) {
+        let (n, dense) = (4, whole.dense.as_ref().unwrap());
+        let mut i = 0;
+        let mut going = true;
+        while going {
+            going = run.step(&mut Arenstorf, &mut NoEvents);
+            i += 1;
+            assert_eq!(run.t(), whole.sol.t[i]);
+            assert_eq!(run.y(), &whole.sol.y[i * n..(i + 1) * n]);
+            let (t_old, h) = run.last_step();
+            assert_eq!(t_old, whole.sol.t[i - 1]);
+            let seg = run.segment(&mut Arenstorf).unwrap().unwrap();
+            let (mut a, mut b) = ([0.0; 4], [0.0; 4]);
+            for frac in [0.25, 0.5, 0.9] {
+                seg.eval_segment(0, t_old + frac * h, &mut a);
+                dense.eval_segment(i - 1, t_old + frac * h, &mut b);
+                assert_eq!(a, b);
+            }
+        }
+        assert_eq!(i, whole.sol.t.len() - 1);
+        assert!(run.solution().sol.t.len() <= 1, "nothing beyond the start is recorded");
+        let done = run.finish();
+        assert_eq!((done.sol.status, done.naccept, done.nreject), (whole.sol.status, whole.naccept, whole.nreject));
+        assert_eq!(done.sol.nfev, whole.sol.nfev, "the polynomials' extra stages are made once either way");
     }
 }

@@ -6,10 +6,12 @@ use super::{Counters, Stages, Stepper};
 use crate::error::{CoreError, Result};
 use crate::integrate::system::OdeSystem;
 use crate::methods::special::limiting::LimitingScheme;
+use std::ops::Deref;
 
 #[derive(Debug, Clone)]
-pub struct LimitingStepper<'s> {
-    scheme: &'s LimitingScheme,
+pub struct LimitingStepper<S> {
+    /// The scheme, borrowed or owned (see [`super::TableauStepper`]).
+    scheme: S,
     /// How y'' is obtained: the family's option, fixed at construction.
     mode: SecondDerivative,
     /// The f-stages (stage 0 is f(t, y)).
@@ -22,12 +24,12 @@ pub struct LimitingStepper<'s> {
     n_second: u64,
 }
 
-impl<'s> LimitingStepper<'s> {
-    pub fn new(scheme: &'s LimitingScheme, n: usize, mode: SecondDerivative) -> Self {
+impl<S: Deref<Target = LimitingScheme>> LimitingStepper<S> {
+    pub fn new(scheme: S, n: usize, mode: SecondDerivative) -> Self {
         LimitingStepper {
+            f: Stages::new(n, scheme.stages()),
             scheme,
             mode,
-            f: Stages::new(n, scheme.stages()),
             f2: vec![0.0; n],
             probe: vec![0.0; n],
             work: vec![0.0; n],
@@ -36,13 +38,13 @@ impl<'s> LimitingStepper<'s> {
     }
 }
 
-impl Stepper for LimitingStepper<'_> {
+impl<Sc: Deref<Target = LimitingScheme>> Stepper for LimitingStepper<Sc> {
     fn order(&self) -> usize {
         self.scheme.order
     }
 
     fn step<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, t: f64, h: f64, y: &[f64], y_new: &mut [f64]) -> Result<()> {
-        let sc = self.scheme;
+        let sc = &*self.scheme;
         self.f.first(sys, t, y)?;
         let f1 = self.f.stage(0);
         let extra = second_derivative(sys, self.mode, (t, y, f1), &mut self.probe, &mut self.work, &mut self.f2)?;

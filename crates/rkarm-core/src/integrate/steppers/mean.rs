@@ -5,18 +5,20 @@ use super::{Counters, Stages, Stepper};
 use crate::error::Result;
 use crate::integrate::system::OdeSystem;
 use crate::methods::special::means::MeanScheme;
+use std::ops::Deref;
 
 #[derive(Debug, Clone)]
-pub struct MeanStepper<'s> {
-    scheme: &'s MeanScheme,
+pub struct MeanStepper<Sc> {
+    /// The scheme, borrowed or owned (see [`super::TableauStepper`]).
+    scheme: Sc,
     /// The four slopes.
     k: Stages,
     /// Pairs of slopes where the guard used the arithmetic mean.
     fallbacks: u64,
 }
 
-impl<'s> MeanStepper<'s> {
-    pub fn new(scheme: &'s MeanScheme, n: usize) -> Self {
+impl<Sc: Deref<Target = MeanScheme>> MeanStepper<Sc> {
+    pub fn new(scheme: Sc, n: usize) -> Self {
         MeanStepper { scheme, k: Stages::new(n, 4), fallbacks: 0 }
     }
 
@@ -34,7 +36,7 @@ impl<'s> MeanStepper<'s> {
     }
 }
 
-impl Stepper for MeanStepper<'_> {
+impl<Sc: Deref<Target = MeanScheme>> Stepper for MeanStepper<Sc> {
     fn order(&self) -> usize {
         self.scheme.order
     }

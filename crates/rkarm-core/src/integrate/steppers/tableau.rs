@@ -5,22 +5,25 @@ use super::{no_error_estimate, ErrorEstimate, Stages, Stepper};
 use crate::error::Result;
 use crate::integrate::system::OdeSystem;
 use crate::methods::tableau::Tableau;
+use std::ops::Deref;
 
 #[derive(Debug, Clone)]
-pub struct TableauStepper<'t> {
-    tab: &'t Tableau,
+pub struct TableauStepper<T> {
+    /// The tableau, borrowed or owned (a run that outlives its caller's
+    /// borrow, such as Python's incremental solver, owns it).
+    tab: T,
     /// The method's stages, then the extra stages of its dense output.
     k: Stages,
 }
 
-impl<'t> TableauStepper<'t> {
-    pub fn new(tab: &'t Tableau, n: usize) -> Self {
+impl<T: Deref<Target = Tableau>> TableauStepper<T> {
+    pub fn new(tab: T, n: usize) -> Self {
         let total = tab.stages + tab.dense.as_ref().map_or(0, |d| d.c_extra.len());
         TableauStepper { tab, k: Stages::new(n, total) }
     }
 
     pub fn tableau(&self) -> &Tableau {
-        self.tab
+        &self.tab
     }
 
     /// Stage derivative i (0-based; extra dense stages follow the method's).
@@ -28,38 +31,48 @@ impl<'t> TableauStepper<'t> {
         self.k.stage(i)
     }
 
-    /// Evaluate every stage of a step of size h from (t, y); the first only
-    /// unless it was supplied.
     fn eval_stages<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, t: f64, h: f64, y: &[f64]) -> Result<()> {
-        let (tab, s) = (self.tab, self.tab.stages);
-        self.k.first(sys, t, y)?;
-        for i in 1..s {
-            self.k.eval(sys, i, t + tab.c[i] * h, (y, h, &tab.a[i * s..i * s + i]))?;
-        }
-        Ok(())
-    }
-
-    /// The stages, y_new and the error estimates err_e = h sum_j (b_j -
-    /// bh_e,j) k_j of the embedded weights `embedded[e]` into `errors[e]`,
-    /// all in one pass over the stages instead of one pass each. Each sum
-    /// adds the same terms in the same order as `combine` would, so the
-    /// values are the same.
-    fn stages_with_errors<S: OdeSystem + ?Sized, const E: usize>(
-        &mut self,
-        sys: &mut S,
-        (t, h): (f64, f64),
-        y: &[f64],
-        y_new: &mut [f64],
-        embedded: [&[f64]; E],
-        errors: [&mut [f64]; E],
-    ) -> Result<()> {
-        self.eval_stages(sys, t, h, y)?;
-        combination_with_errors(self.k.all(), y, h, &self.tab.b, y_new, embedded, errors);
-        Ok(())
+        eval_stages(&self.tab, &mut self.k, sys, (t, h), y)
     }
 }
 
-impl Stepper for TableauStepper<'_> {
+/// Evaluate every stage of a step of size h from (t, y) into `k`; the first
+/// only unless it was supplied.
+fn eval_stages<S: OdeSystem + ?Sized>(
+    tab: &Tableau,
+    k: &mut Stages,
+    sys: &mut S,
+    (t, h): (f64, f64),
+    y: &[f64],
+) -> Result<()> {
+    let s = tab.stages;
+    k.first(sys, t, y)?;
+    for i in 1..s {
+        k.eval(sys, i, t + tab.c[i] * h, (y, h, &tab.a[i * s..i * s + i]))?;
+    }
+    Ok(())
+}
+
+/// The stages, y_new and the error estimates err_e = h sum_j (b_j -
+/// bh_e,j) k_j of the embedded weights `embedded[e]` into `errors[e]`,
+/// all in one pass over the stages instead of one pass each. Each sum
+/// adds the same terms in the same order as `combine` would, so the
+/// values are the same.
+fn stages_with_errors<S: OdeSystem + ?Sized, const E: usize>(
+    (tab, k): (&Tableau, &mut Stages),
+    sys: &mut S,
+    (t, h): (f64, f64),
+    y: &[f64],
+    y_new: &mut [f64],
+    embedded: [&[f64]; E],
+    errors: [&mut [f64]; E],
+) -> Result<()> {
+    eval_stages(tab, k, sys, (t, h), y)?;
+    combination_with_errors(k.all(), y, h, &tab.b, y_new, embedded, errors);
+    Ok(())
+}
+
+impl<T: Deref<Target = Tableau>> Stepper for TableauStepper<T> {
     fn order(&self) -> usize {
         self.tab.order
     }
@@ -124,12 +137,12 @@ impl Stepper for TableauStepper<'_> {
         y_new: &mut [f64],
         errors: [&mut [f64]; 2],
     ) -> Result<()> {
-        let tab = self.tab;
+        let (tab, k) = (&*self.tab, &mut self.k);
         let [err, err3] = errors;
         match tab.embedded.as_slice() {
             [] => Err(no_error_estimate()),
-            [(_, bh)] => self.stages_with_errors(sys, step, y, y_new, [bh], [err]),
-            [(_, b5), (_, b3), ..] => self.stages_with_errors(sys, step, y, y_new, [b5, b3], [err, err3]),
+            [(_, bh)] => stages_with_errors((tab, k), sys, step, y, y_new, [bh], [err]),
+            [(_, b5), (_, b3), ..] => stages_with_errors((tab, k), sys, step, y, y_new, [b5, b3], [err, err3]),
         }
     }
 
@@ -138,7 +151,7 @@ impl Stepper for TableauStepper<'_> {
     }
 
     fn dense_tableau(&self) -> Option<&Tableau> {
-        self.tab.dense.is_some().then_some(self.tab)
+        self.tab.dense.is_some().then_some(&*self.tab)
     }
 
     /// An extra stage that is f(t + h, y_new) (row = b, c = 1) is copied from `f_new`.
@@ -149,7 +162,7 @@ impl Stepper for TableauStepper<'_> {
         y: &[f64],
         f_new: &[f64],
     ) -> Result<()> {
-        let tab = self.tab;
+        let tab = &*self.tab;
         let Some(d) = tab.dense.as_ref() else { return Ok(()) };
         for (j, c) in d.c_extra.iter().enumerate() {
             let i = tab.stages + j;

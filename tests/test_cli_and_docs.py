@@ -97,6 +97,7 @@ def test_demo_orders_are_those_of_the_methods() -> None:
     [
         "rkarm.methods",
         "rkarm.ivp",
+        "rkarm.solver",
         "rkarm.systems",
         "rkarm.events",
         "rkarm.identify",

@@ -2,7 +2,8 @@
 
 Methods are exact data (``rkarm.methods()``, ``rkarm.method(name)``,
 ``rkarm.Method.from_toml(path)``), stepped by a Rust core through
-:func:`rkarm.solve_ivp`, which takes SciPy's arguments.
+:func:`rkarm.solve_ivp`, which takes SciPy's arguments, or one step at a time by
+:class:`rkarm.Solver`, SciPy's ``OdeSolver``.
 """
 
 from . import control, errors, events, models, scenarios, systems
@@ -14,6 +15,7 @@ from .ivp import OdeResult, solve_ivp
 from .methods import Method, method, methods
 from .scenarios import Scenario, load_scenario
 from .simulation import Trajectory, simulate
+from .solver import Solver
 
 __all__ = [
     "BatchResult",
@@ -21,6 +23,7 @@ __all__ = [
     "OdeResult",
     "RkarmError",
     "Scenario",
+    "Solver",
     "Trajectory",
     "__version__",
     "control",

@@ -8,6 +8,7 @@ mod errors;
 mod methods;
 mod models;
 mod solve;
+mod solver;
 mod systems;
 
 use pyo3::prelude::*;
@@ -17,6 +18,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<methods::CoreMethod>()?;
     m.add_class::<systems::CoreSystem>()?;
     m.add_class::<solve::DenseSolution>()?;
+    m.add_class::<solver::CoreSolver>()?;
     m.add_class::<models::CorePlanarChain>()?;
     m.add_class::<control::CoreClosedLoop>()?;
     m.add_function(wrap_pyfunction!(control::control_metrics, m)?)?;

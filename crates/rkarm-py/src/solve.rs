@@ -339,6 +339,13 @@ pub struct DenseSolution {
     t_max: f64,
 }
 
+impl DenseSolution {
+    /// The polynomials `segments`, covering [t_min, t_max].
+    pub(crate) fn new(segments: DenseSegments, t_min: f64, t_max: f64) -> Self {
+        DenseSolution { segments, t_min, t_max }
+    }
+}
+
 #[pymethods]
 impl DenseSolution {
     fn __call__<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
@@ -388,7 +395,7 @@ pub(crate) fn controller_from(py: Python<'_>, spec: (f64, f64, f64, f64)) -> PyR
 /// one-element array to make), or an array of one value per component.
 /// Tested for a float first, by type: a failed extraction builds an error
 /// object, which would cost more than the array saved.
-fn tolerance_vec(atol: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+pub(crate) fn tolerance_vec(atol: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     if let Ok(a) = atol.cast::<PyFloat>() {
         return Ok(vec![a.value()]);
     }

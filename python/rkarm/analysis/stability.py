@@ -319,7 +319,7 @@ def _region_mask(R: np.polynomial.Polynomial, X: np.ndarray, Y: np.ndarray) -> n
     row = X[iy]
     candidates = np.where((row < 0) & inside[iy])[0]
     if candidates.size == 0:
-        return np.zeros_like(inside)
+        return np.zeros(np.shape(inside), dtype=bool)
     ix = candidates[np.argmax(row[candidates])]
     return np.asarray(labels == labels[iy, ix])
 

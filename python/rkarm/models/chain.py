@@ -268,7 +268,8 @@ class PlanarChain:
     ) -> NDArray[np.float64]:
         th, alg = floats("theta", theta), _algorithm(algorithm, ALGORITHMS)
         result_size(which, th, size)
-        jac = getattr(self._core, which)(th, floats("dtheta", dtheta), optional_floats("tau", tau), alg)
+        core_jacobian = getattr(self._core, which)
+        jac: NDArray[np.float64] = core_jacobian(th, floats("dtheta", dtheta), optional_floats("tau", tau), alg)
         return finite_result(which, "dtheta and tau", jac)
 
     # -- coordinates ------------------------------------------------------------

@@ -379,6 +379,12 @@ impl<K: Stepper, O: Borrow<AdaptiveOptions>> AdaptiveRun<K, O> {
         self.out.sol.t_stop = self.t;
     }
 
+    /// Whether the run goes on (false once it finished, failed, met a
+    /// terminal event or was interrupted).
+    pub fn running(&self) -> bool {
+        !self.ended
+    }
+
     /// The current time and state.
     pub fn t(&self) -> f64 {
         self.t

@@ -128,10 +128,15 @@ pub fn integrate_adaptive<K: Stepper + Clone, S: OdeSystem + ?Sized, E: Events +
     events: &mut E,
     keep_going: &mut dyn FnMut() -> bool,
 ) -> Result<AdaptiveSolution> {
-    Ok(match start_adaptive(stepper, sys, span, y0, opts, events, true)? {
-        StartedRun::Own(run) => run.run(sys, events, keep_going),
-        StartedRun::Doubled(run) => run.run(sys, events, keep_going),
-    })
+    let sizes = (sys.dim(), events.count());
+    // made and run in place: a short run's cost is mostly fixed, moves of the run's state included
+    match checked_doubling(&stepper, sizes.0, span, y0, opts, true)? {
+        Some(extrapolate) => {
+            let doubled = (StepDoubling::new(stepper, sizes.0, extrapolate), true);
+            AdaptiveRun::new(doubled, span, opts, sizes, true).run(sys, y0, events, keep_going)
+        }
+        None => AdaptiveRun::new((stepper, false), span, opts, sizes, true).run(sys, y0, events, keep_going),
+    }
 }
 
 /// An adaptive run, started: with the stepper's own error estimate, or with
@@ -149,28 +154,45 @@ pub enum StartedRun<K, O> {
 pub fn start_adaptive<K: Stepper + Clone, S: OdeSystem + ?Sized, E: Events + ?Sized, O: Borrow<AdaptiveOptions>>(
     stepper: K,
     sys: &mut S,
-    (t0, t1): (f64, f64),
+    span: (f64, f64),
     y0: &[f64],
     opts: O,
     events: &mut E,
     record: bool,
 ) -> Result<StartedRun<K, O>> {
-    let n = sys.dim();
-    validate(n, t0, t1, y0, opts.borrow())?;
+    let sizes = (sys.dim(), events.count());
+    Ok(match checked_doubling(&stepper, sizes.0, span, y0, opts.borrow(), record)? {
+        Some(extrapolate) => {
+            let doubled = (StepDoubling::new(stepper, sizes.0, extrapolate), true);
+            let mut run = AdaptiveRun::new(doubled, span, opts, sizes, record);
+            run.begin(sys, y0, events)?;
+            StartedRun::Doubled(run)
+        }
+        None => {
+            let mut run = AdaptiveRun::new((stepper, false), span, opts, sizes, record);
+            run.begin(sys, y0, events)?;
+            StartedRun::Own(run)
+        }
+    })
+}
+
+/// The arguments checked; then whether the run needs step doubling, and
+/// with extrapolation (None: the stepper's own error estimate).
+fn checked_doubling<K: Stepper>(
+    stepper: &K,
+    n: usize,
+    (t0, t1): (f64, f64),
+    y0: &[f64],
+    opts: &AdaptiveOptions,
+    record: bool,
+) -> Result<Option<bool>> {
+    validate(n, t0, t1, y0, opts)?;
     if record {
-        check_known_output(n, t0, t1, opts.borrow())?;
+        check_known_output(n, t0, t1, opts)?;
     }
-    let doubling = match opts.borrow().estimator {
+    Ok(match opts.estimator {
         Estimator::StepDoubling { extrapolate } => Some(extrapolate),
         Estimator::Auto => (stepper.error_estimate() == ErrorEstimate::None).then_some(false),
-    };
-    let span = (t0, t1);
-    Ok(match doubling {
-        Some(extrapolate) => {
-            let doubled = (StepDoubling::new(stepper, n, extrapolate), true);
-            StartedRun::Doubled(AdaptiveRun::start(doubled, sys, span, y0, opts, events, record)?)
-        }
-        None => StartedRun::Own(AdaptiveRun::start((stepper, false), sys, span, y0, opts, events, record)?),
     })
 }
 

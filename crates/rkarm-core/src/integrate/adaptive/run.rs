@@ -27,7 +27,7 @@ fn split_work<const COUNT: usize>(mut work: &mut [f64], n: usize) -> [&mut [f64]
 }
 
 /// An adaptive run of stepper K in progress, one accepted step at a time:
-/// [`AdaptiveRun::start`], then [`AdaptiveRun::step`] until it returns false,
+/// [`AdaptiveRun::new`] and [`AdaptiveRun::begin`], then [`AdaptiveRun::step`] until it returns false,
 /// then [`AdaptiveRun::finish`] for the solution. [`super::integrate_adaptive`]
 /// is that sequence; Python's incremental solver makes the same calls from
 /// Python, so both take the same steps.
@@ -83,27 +83,24 @@ fn roles(work: &mut [f64], n: usize, flip: bool) -> Roles<'_> {
 }
 
 impl<K: Stepper, O: Borrow<AdaptiveOptions>> AdaptiveRun<K, O> {
-    /// A run from (t0, y0) towards t1: checks f(t0, y0), starts the events
-    /// and chooses the first step. `step_doubling`: whether `stepper` is a
-    /// [`super::StepDoubling`] (reported in the solution); `record`: whether
-    /// accepted steps are kept in the solution.
-    #[allow(clippy::too_many_arguments)]
-    pub fn start<S: OdeSystem + ?Sized, E: Events + ?Sized>(
+    /// A run of n values from t0 towards t1, to be begun with
+    /// [`AdaptiveRun::begin`]. `step_doubling`: whether `stepper` is a
+    /// [`super::StepDoubling`] (reported in the solution); `n_events`: the
+    /// number of event functions; `record`: whether accepted steps are kept
+    /// in the solution.
+    pub fn new(
         (stepper, step_doubling): (K, bool),
-        sys: &mut S,
         (t0, t1): (f64, f64),
-        y0: &[f64],
         opts: O,
-        events: &mut E,
+        (n, n_events): (usize, usize),
         record: bool,
-    ) -> Result<Self> {
+    ) -> Self {
         let o = opts.borrow();
-        let n = y0.len();
         let degree = stepper.dense_tableau().and_then(|t| t.dense.as_ref()).map_or(3, |d| d.degree);
         let atol = if o.atol.len() == 1 { vec![o.atol[0]; n] } else { o.atol.clone() };
         let (tol, hmax) = (Tolerances { rtol: o.rtol, atol }, o.max_step.min((t1 - t0).abs()));
         let (dense, controller) = (o.dense_output, o.controller.start(stepper.error_order()));
-        let mut run = AdaptiveRun {
+        AdaptiveRun {
             stepper,
             opts,
             n,
@@ -124,7 +121,7 @@ impl<K: Stepper, O: Borrow<AdaptiveOptions>> AdaptiveRun<K, O> {
             current: DenseSegments::new(n, degree),
             segment_ready: false,
             next_eval: 0,
-            events: EventTracker::new(events.count()),
+            events: EventTracker::new(n_events),
             record,
             work: vec![0.0; 6 * n],
             flip: false,
@@ -137,9 +134,7 @@ impl<K: Stepper, O: Borrow<AdaptiveOptions>> AdaptiveRun<K, O> {
             controller,
             nfev: 0,
             nonfinite_note: String::new(),
-        };
-        run.begin(sys, y0, events)?;
-        Ok(run)
+        }
     }
 
     /// Whether the steps' polynomials are needed (dense output, t_eval, events).
@@ -167,8 +162,9 @@ impl<K: Stepper, O: Borrow<AdaptiveOptions>> AdaptiveRun<K, O> {
         self.out.sol.error = Some(e);
     }
 
-    /// The first record, f(t0, y0), the events' start and the first step.
-    fn begin<S: OdeSystem + ?Sized, E: Events + ?Sized>(
+    /// Begin at y0: the first record, f(t0, y0) (which must be finite), the
+    /// events' start and the first step size.
+    pub fn begin<S: OdeSystem + ?Sized, E: Events + ?Sized>(
         &mut self,
         sys: &mut S,
         y0: &[f64],
@@ -223,23 +219,35 @@ impl<K: Stepper, O: Borrow<AdaptiveOptions>> AdaptiveRun<K, O> {
         if self.ended {
             return false;
         }
+        self.advance(sys, events, None)
+    }
+
+    /// Accepted steps until the run ends, or (`keep_going` None) one.
+    /// `keep_going` is polled every 1024 accepted steps.
+    fn advance<S: OdeSystem + ?Sized, E: Events + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        events: &mut E,
+        keep_going: Option<&mut dyn FnMut() -> bool>,
+    ) -> bool {
         let mut work = std::mem::take(&mut self.work);
-        let going = self.advance(sys, events, &mut work);
+        let going = self.steps(sys, events, &mut work, keep_going);
         self.work = work;
         self.ended = !going;
         going
     }
 
-    fn advance<S: OdeSystem + ?Sized, E: Events + ?Sized>(
+    fn steps<S: OdeSystem + ?Sized, E: Events + ?Sized>(
         &mut self,
         sys: &mut S,
         events: &mut E,
         work: &mut [f64],
+        mut keep_going: Option<&mut dyn FnMut() -> bool>,
     ) -> bool {
         let n = self.n;
-        let (y, y_new, err, err3, f0, f_new) = roles(work, n, self.flip);
+        let (mut y, mut y_new, err, err3, mut f0, mut f_new) = roles(work, n, self.flip);
         let (max_steps, min_step) = (self.opts.borrow().max_steps, self.opts.borrow().min_step);
-        let (t, mut h) = (self.t, self.h);
+        let (mut t, mut h) = (self.t, self.h);
         loop {
             if self.out.sol.nsteps >= max_steps {
                 self.fail(
@@ -319,8 +327,10 @@ impl<K: Stepper, O: Borrow<AdaptiveOptions>> AdaptiveRun<K, O> {
             }
             let t_end = stop_at.unwrap_or(t_new);
             self.record_step(t_end, stop_at.is_some(), y_new);
+            std::mem::swap(&mut y, &mut y_new);
+            std::mem::swap(&mut f0, &mut f_new);
             self.flip = !self.flip;
-            self.t = t_new;
+            (t, self.t) = (t_new, t_new);
             let last = self.last;
             let max_bytes = self.opts.borrow().max_output_bytes;
             if stop_at.is_none() && !last && self.output_bytes() > max_bytes {
@@ -346,8 +356,13 @@ impl<K: Stepper, O: Borrow<AdaptiveOptions>> AdaptiveRun<K, O> {
                 self.out.sol.t_stop = self.t1;
                 return false;
             }
-            self.h = (h.abs() * factor).min(self.hmax) * self.dir;
-            return true;
+            h = (h.abs() * factor).min(self.hmax) * self.dir;
+            self.h = h;
+            let Some(keep_going) = keep_going.as_mut() else { return true };
+            if self.out.naccept.is_multiple_of(1024) && !keep_going() {
+                self.interrupt();
+                return false;
+            }
         }
     }
 
@@ -448,19 +463,18 @@ impl<K: Stepper, O: Borrow<AdaptiveOptions>> AdaptiveRun<K, O> {
         self.out
     }
 
-    /// The whole run: every step, the interrupt polled every 1024 accepted steps.
+    /// The whole run from y0: [`AdaptiveRun::begin`], every step (the
+    /// interrupt polled every 1024 accepted steps), [`AdaptiveRun::finish`].
     pub fn run<S: OdeSystem + ?Sized, E: Events + ?Sized>(
         mut self,
         sys: &mut S,
+        y0: &[f64],
         events: &mut E,
         keep_going: &mut dyn FnMut() -> bool,
-    ) -> AdaptiveSolution {
-        while self.step(sys, events) {
-            if self.out.naccept.is_multiple_of(1024) && !keep_going() {
-                self.interrupt();
-            }
-        }
-        self.finish()
+    ) -> Result<AdaptiveSolution> {
+        self.begin(sys, y0, events)?;
+        self.advance(sys, events, Some(keep_going));
+        Ok(self.finish())
     }
 
     /// After acceptance: f(t + h, y_new) into `f_new` (the FSAL stage, or one

@@ -138,3 +138,14 @@ def test_bad_input_and_failures_say_what_to_change() -> None:
     assert s.status == "failed" and messages[-1] == s.message and "step size" in s.message
     assert abs(s.t - 1.0) < 1e-3
     assert all(m is None for m in messages[:-1])
+
+
+def test_a_vectorized_right_hand_side_gives_the_same_steps() -> None:
+    # SciPy's vectorized convention: fun takes and returns columns (n, k)
+    columns = lambda t, y: np.vstack([y[1], -y[0]])  # noqa: E731
+    a = rkarm.Solver(oscillator, 0.0, [1.0, 0.0], 3.0, "Tsit5", rtol=1e-8)
+    b = rkarm.Solver(columns, 0.0, [1.0, 0.0], 3.0, "Tsit5", rtol=1e-8, vectorized=True)
+    for s in (a, b):
+        run_to_end(s)
+    assert (a.t, a.naccept, a.nfev) == (b.t, b.naccept, b.nfev)
+    np.testing.assert_array_equal(a.y, b.y)

@@ -463,18 +463,7 @@ def solve_ivp(
     if args is not None and not isinstance(args, tuple):
         args = tuple(args) if isinstance(args, list) else (args,)
     te = None if t_eval is None else _as_times(t_eval)
-    target: Any
-    if isinstance(fun, BuiltinSystem):
-        target = fun._core  # the core checks its dimension against y0
-    elif callable(fun):
-        target = fun
-        if vectorized:
-            user = fun
-
-            def target(t: float, yy: NDArray[np.float64], *a: Any) -> NDArray[np.float64]:
-                return np.asarray(user(t, yy[:, None], *a)).ravel()
-    else:
-        raise InvalidArgumentError(f"fun: must be callable fun(t, y) or a built-in system, not {type(fun).__name__}")
+    target = _target(fun, vectorized)
 
     if h is not None:
         if dense_output or events is not None:
@@ -523,6 +512,23 @@ def solve_ivp(
         limit,
     )
     return _result(raw, m, None)
+
+
+def _target(fun: Callable[..., ArrayLike] | BuiltinSystem, vectorized: bool) -> Any:
+    """What the core integrates: a built-in system's core (which checks its dimension against y0), or the
+    callable, wrapped to take and return columns when it is vectorized."""
+    if isinstance(fun, BuiltinSystem):
+        return fun._core
+    if not callable(fun):
+        raise InvalidArgumentError(f"fun: must be callable fun(t, y) or a built-in system, not {type(fun).__name__}")
+    if not vectorized:
+        return fun
+    user = fun
+
+    def columns(t: float, yy: NDArray[np.float64], *a: Any) -> NDArray[np.float64]:
+        return np.asarray(user(t, yy[:, None], *a)).ravel()
+
+    return columns
 
 
 #: The keyword arguments of solve_ivp, for the message on a misspelt one.

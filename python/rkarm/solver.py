@@ -15,8 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _checks as checks
 from . import _core
-from .errors import InvalidArgumentError
-from .ivp import _as_state, _controller, _resolve_method, _tolerances
+from .ivp import _as_state, _controller, _resolve_method, _target, _tolerances
 from .methods import Method
 from .systems import BuiltinSystem
 
@@ -89,19 +88,7 @@ class Solver:
         t_bound = checks.real("t_bound", t_bound, "10.0")
         if args is not None and not isinstance(args, tuple):
             args = tuple(args) if isinstance(args, list) else (args,)
-        target: Any
-        if isinstance(fun, BuiltinSystem):
-            target = fun._core
-        elif callable(fun):
-            target = fun
-            if vectorized:
-                user = fun
-
-                def target(t: float, yy: NDArray[np.float64], *a: Any) -> NDArray[np.float64]:
-                    return np.asarray(user(t, yy[:, None], *a)).ravel()
-        else:
-            kind = type(fun).__name__
-            raise InvalidArgumentError(f"fun: must be callable fun(t, y) or a built-in system, not {kind}")
+        target = _target(fun, checks.flag("vectorized", vectorized))
         rr, aa = _tolerances(rtol, atol, y.size)
         self._core = _core.CoreSolver(
             self.method._core,

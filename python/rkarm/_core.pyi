@@ -20,6 +20,7 @@ __all__ = [
     "CoreClosedLoop",
     "CoreMethod",
     "CorePlanarChain",
+    "CoreSolver",
     "CoreSystem",
     "DenseSolution",
     "__version__",
@@ -117,9 +118,10 @@ class DenseSolution:
     ts: NDArray[np.float64]
     def __call__(self, t: Any) -> NDArray[np.float64]: ...
 
+@final
 class CoreSolver:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         method: CoreMethod,
         fun: Any,
         t0: float,
@@ -138,7 +140,7 @@ class CoreSolver:
         jac: Any = None,
         jvp: Any = None,
         dfdt: Any = None,
-    ) -> None: ...
+    ) -> CoreSolver: ...
     def step(self) -> bool: ...
     def dense_output(self) -> DenseSolution: ...
     @property

@@ -149,3 +149,23 @@ def test_a_vectorized_right_hand_side_gives_the_same_steps() -> None:
         run_to_end(s)
     assert (a.t, a.naccept, a.nfev) == (b.t, b.naccept, b.nfev)
     np.testing.assert_array_equal(a.y, b.y)
+
+
+def test_a_solver_made_in_one_thread_steps_in_another() -> None:
+    # the solver owns its run (no thread-bound state): another thread may step it
+    import threading
+
+    s = rkarm.Solver(oscillator, 0.0, [1.0, 0.0], 2.0, "DOP853", rtol=1e-10, atol=1e-10)
+    errors: list[BaseException] = []
+
+    def finish() -> None:
+        try:
+            run_to_end(s)
+        except BaseException as e:  # any, reported below
+            errors.append(e)
+
+    worker = threading.Thread(target=finish)
+    worker.start()
+    worker.join()
+    assert not errors and s.status == "finished"
+    np.testing.assert_allclose(s.y, [np.cos(2.0), -np.sin(2.0)], atol=1e-9)

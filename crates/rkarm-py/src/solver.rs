@@ -19,7 +19,7 @@ use rkarm_core::integrate::steppers::{
 use rkarm_core::integrate::system::OdeSystem;
 
 /// A started run of any stepper, behind one object-safe face.
-trait Stepping {
+trait Stepping: Send + Sync {
     fn step(&mut self, sys: &mut dyn OdeSystem) -> bool;
     fn segment(&mut self, sys: &mut dyn OdeSystem) -> rkarm_core::Result<Option<DenseSegments>>;
     fn run(&self) -> View<'_>;
@@ -37,7 +37,7 @@ struct View<'a> {
     counts: (u64, u64, u64),
 }
 
-impl<K: Stepper> Stepping for AdaptiveRun<K, AdaptiveOptions> {
+impl<K: Stepper + Send + Sync> Stepping for AdaptiveRun<K, AdaptiveOptions> {
     fn step(&mut self, sys: &mut dyn OdeSystem) -> bool {
         AdaptiveRun::step(self, sys, &mut NoEvents)
     }
@@ -59,7 +59,7 @@ impl<K: Stepper> Stepping for AdaptiveRun<K, AdaptiveOptions> {
     }
 }
 
-fn boxed<K: Stepper + Clone + 'static>(started: StartedRun<K, AdaptiveOptions>) -> Box<dyn Stepping> {
+fn boxed<K: Stepper + Clone + Send + Sync + 'static>(started: StartedRun<K, AdaptiveOptions>) -> Box<dyn Stepping> {
     match started {
         StartedRun::Own(run) => Box::new(run),
         StartedRun::Doubled(run) => Box::new(run),
@@ -95,7 +95,7 @@ impl Target {
     }
 }
 
-#[pyclass(unsendable, module = "rkarm._core")]
+#[pyclass(module = "rkarm._core")]
 pub struct CoreSolver {
     run: Box<dyn Stepping>,
     target: Target,

@@ -14,6 +14,7 @@ use crate::error::{CoreError, Result};
 use crate::integrate::driver::FixedGrid;
 use crate::integrate::driver::Status;
 use crate::integrate::steppers::Scheme;
+use crate::models::ArmModel;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
@@ -47,9 +48,9 @@ pub struct BatchOptions<'a> {
 /// Run `loops[i]` from `u0[i]` for every i, in parallel. `abort` stops the
 /// batch (runs not started are reported as interrupted; a run in progress
 /// stops at its next poll); `done` counts finished runs (for progress bars).
-pub fn simulate_batch(
+pub fn simulate_batch<M: ArmModel>(
     scheme: &Scheme,
-    loops: &[ClosedLoop],
+    loops: &[ClosedLoop<M>],
     u0: &[Vec<f64>],
     opts: &BatchOptions<'_>,
     abort: &AtomicBool,
@@ -103,9 +104,9 @@ pub fn simulate_batch(
     results.into_iter().collect()
 }
 
-fn one_run(
+fn one_run<M: ArmModel>(
     scheme: &Scheme,
-    sys: &ClosedLoop,
+    sys: &ClosedLoop<M>,
     u0: &[f64],
     opts: &BatchOptions<'_>,
     abort: &AtomicBool,

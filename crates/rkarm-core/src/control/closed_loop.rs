@@ -5,19 +5,21 @@
 //! theta' = theta', theta'' = M^-1 (tau - c - G) of the plant with tau from
 //! the controller (or the torque held by a sampled controller).
 //!
-//! The arithmetic of one evaluation lives in `LoopCore`, generic over
-//! [`Real`]: [`Lanes<1>`] here, `Lanes<N>` for a pack of N runs in
-//! [`super::lanes`], so that a pack's lanes compute what the runs compute
-//! alone, fused multiply-adds included (each hot method has a twin compiled
-//! for AVX2 and FMA, used where the processor has them: [`has_fma`]). (sin, cos) of theta are computed once
-//! per evaluation (by [`crate::models::trig`], vectorised) and shared by the
-//! law's model and the plant.
+//! The arm is any [`ArmModel`] (the planar chain by default). The arithmetic
+//! of one evaluation lives in `LoopCore`, generic over [`Real`]:
+//! [`Lanes<1>`] here, `Lanes<N>` for a pack of N runs in [`super::lanes`],
+//! so that a pack's lanes compute what the runs compute alone, fused
+//! multiply-adds included (each hot method has a twin compiled for AVX2 and
+//! FMA, used where the processor has them: [`has_fma`]). The model's
+//! position-dependent work ([`ArmModel::load`]: the planar chain's sin and
+//! cos) is done once per evaluation and shared by the law's model and the
+//! plant where [`ArmModel::shares_loaded`] allows.
 
 use super::law::{apply_limit, Controller, Law, LawScratch};
 use crate::error::{CoreError, Result};
 use crate::integrate::system::OdeSystem;
-use crate::models::lanes::{as_f64, as_f64_mut, as_f64_pairs_mut, as_lanes, as_lanes_mut, has_fma};
-use crate::models::{trig, ChainWorkspace, Lanes, PlanarChain, Real};
+use crate::models::lanes::{as_f64, as_f64_mut, as_lanes, as_lanes_mut, has_fma};
+use crate::models::{ArmModel, Lanes, PlanarChain, Real};
 
 /// Joint rates beyond this (rad/s) count as divergence: the run stops there
 /// with a message and keeps what it computed.
@@ -26,7 +28,7 @@ pub const DEFAULT_MAX_RATE: f64 = 1e6;
 /// One closed-loop evaluation's law, limits and scratch, for one run
 /// (`T = f64`) or a pack of runs side by side.
 #[derive(Debug, Clone)]
-pub(crate) struct LoopCore<T> {
+pub(crate) struct LoopCore<T: Real, M: ArmModel> {
     pub law: Law<T>,
     /// |tau_i| <= limit_i (None: unlimited).
     pub limit: Option<Vec<T>>,
@@ -34,20 +36,25 @@ pub(crate) struct LoopCore<T> {
     pub fast_paper_pid: bool,
     /// The reference at t (the caller loads it) and the law's work vectors.
     pub scratch: LawScratch<T>,
-    /// The plant's workspace; its trig (the caller loads it) serves the law too.
-    pub ws: ChainWorkspace<T>,
+    /// The plant's workspace (the caller loads it); it serves the law's model too unless
+    /// that has its own.
+    pub ws: M::Workspace<T>,
+    /// The law's model's own workspace, when the plant's does not serve it.
+    pub model_ws: Option<M::Workspace<T>>,
     pub tau: Vec<T>,
     pub tau_hat: Vec<T>,
 }
 
-impl<T: Real> LoopCore<T> {
-    pub fn new(n: usize, law: Law<T>, limit: Option<Vec<T>>, fast_paper_pid: bool) -> LoopCore<T> {
+impl<T: Real, M: ArmModel> LoopCore<T, M> {
+    pub fn new((plant, model): (&M, &M), law: Law<T>, limit: Option<Vec<T>>, fast_paper_pid: bool) -> LoopCore<T, M> {
+        let n = plant.dof();
         LoopCore {
             law,
             limit,
             fast_paper_pid,
             scratch: LawScratch::new(n),
-            ws: ChainWorkspace::new(n),
+            ws: plant.workspace(),
+            model_ws: (!plant.shares_loaded(model)).then(|| model.workspace()),
             tau: vec![T::splat(0.0); n],
             // NaN unless the paper's PID, the only law that writes it
             tau_hat: vec![T::splat(f64::NAN); n],
@@ -56,9 +63,10 @@ impl<T: Real> LoopCore<T> {
 
     /// The applied torque (limited) into `self.tau`, tau_hat into `self.tau_hat`.
     #[inline(always)]
-    pub fn command(&mut self, model: &PlanarChain, x: &[T], theta: &[T], dtheta: &[T]) {
+    pub fn command(&mut self, model: &M, x: &[T], theta: &[T], dtheta: &[T]) {
         let (tau, tau_hat) = (&mut self.tau, &mut self.tau_hat);
-        self.law.torque(model, self.ws.trig(), x, theta, dtheta, tau, tau_hat, &mut self.scratch);
+        let ws = self.model_ws.as_mut().unwrap_or(&mut self.ws);
+        self.law.torque(model, ws, x, theta, dtheta, tau, tau_hat, &mut self.scratch);
         if let Some(lim) = &self.limit {
             apply_limit(&mut self.tau, lim);
         }
@@ -67,14 +75,7 @@ impl<T: Real> LoopCore<T> {
     /// theta'' of the plant under continuous control, and the applied torque
     /// in `self.tau` (except on the fast paper-PID path, which never forms it).
     #[inline(always)]
-    pub fn accelerations(
-        &mut self,
-        (plant, model): (&PlanarChain, &PlanarChain),
-        x: &[T],
-        theta: &[T],
-        dtheta: &[T],
-        ddtheta: &mut [T],
-    ) {
+    pub fn accelerations(&mut self, (plant, model): (&M, &M), x: &[T], theta: &[T], dtheta: &[T], ddtheta: &mut [T]) {
         if self.fast_paper_pid {
             // theta'' = -M^-1 (c + G) + tau_hat: one O(n) pass, no M
             self.law.torque_hat(x, theta, dtheta, &mut self.tau_hat, &self.scratch);
@@ -89,24 +90,26 @@ impl<T: Real> LoopCore<T> {
     }
 }
 
+/// An arm (any [`ArmModel`], the planar chain by default) under a
+/// [`Controller`], as an [`OdeSystem`] with state `[x, theta, theta']`.
 #[derive(Debug, Clone)]
-pub struct ClosedLoop {
-    plant: PlanarChain,
-    controller: Controller,
+pub struct ClosedLoop<M: ArmModel = PlanarChain> {
+    plant: M,
+    controller: Controller<M>,
     /// The controller's model: `controller.model` or a copy of the plant.
-    model: PlanarChain,
+    model: M,
     /// The applied torque, held by a sampled controller (None: continuous).
     held: Option<Vec<f64>>,
     max_rate: f64,
-    core: LoopCore<Lanes<1>>,
+    core: LoopCore<Lanes<1>, M>,
     /// The processor has AVX2 and FMA: the hot methods run their twins compiled for them
     /// (decided once, here, not per evaluation).
     fma: bool,
 }
 
-impl ClosedLoop {
-    pub fn new(plant: PlanarChain, controller: Controller) -> Result<ClosedLoop> {
-        let n = plant.n();
+impl<M: ArmModel> ClosedLoop<M> {
+    pub fn new(plant: M, controller: Controller<M>) -> Result<ClosedLoop<M>> {
+        let n = plant.dof();
         controller.validate(n)?;
         let model = controller.model.clone().unwrap_or_else(|| plant.clone());
         let fast_paper_pid = matches!(controller.law, Law::PaperPid { .. })
@@ -114,37 +117,37 @@ impl ClosedLoop {
             && controller.model.as_ref().is_none_or(|m| *m == plant);
         let law = Law::pack::<1>(&[&controller.law]).expect("one law packs with itself");
         let limit = controller.torque_limit.as_ref().map(|l| as_lanes(l).to_vec());
-        let core = LoopCore::new(n, law, limit, fast_paper_pid);
+        let core = LoopCore::new((&plant, &model), law, limit, fast_paper_pid);
         Ok(ClosedLoop { plant, controller, model, held: None, max_rate: DEFAULT_MAX_RATE, core, fma: has_fma() })
     }
 
     /// This loop with another law of the same plant, reference, limits and
     /// model (a batch's gain sets: one loop built, the others copied from it).
-    pub fn with_law(&self, law: Law) -> Result<ClosedLoop> {
+    pub fn with_law(&self, law: Law) -> Result<ClosedLoop<M>> {
         let controller = Controller { law, ..self.controller.clone() };
         Ok(ClosedLoop::new(self.plant.clone(), controller)?.with_max_rate(self.max_rate))
     }
 
     /// Joint rates above `max_rate` stop the run as diverged.
-    pub fn with_max_rate(mut self, max_rate: f64) -> ClosedLoop {
+    pub fn with_max_rate(mut self, max_rate: f64) -> ClosedLoop<M> {
         self.max_rate = max_rate;
         self
     }
 
     pub fn n(&self) -> usize {
-        self.plant.n()
+        self.plant.dof()
     }
 
-    pub fn plant(&self) -> &PlanarChain {
+    pub fn plant(&self) -> &M {
         &self.plant
     }
 
-    /// The chain the controller's law believes in (the plant unless a model was given).
-    pub fn model(&self) -> &PlanarChain {
+    /// The arm the controller's law believes in (the plant unless a model was given).
+    pub fn model(&self) -> &M {
         &self.model
     }
 
-    pub fn controller(&self) -> &Controller {
+    pub fn controller(&self) -> &Controller<M> {
         &self.controller
     }
 
@@ -172,13 +175,17 @@ impl ClosedLoop {
         }
     }
 
-    /// The reference at t into the scratch and (cos, sin) theta into the workspace.
+    /// The reference at t into the scratch and the models' position-dependent work at theta
+    /// into their workspaces.
     #[inline(always)]
     fn load(&mut self, t: f64, theta: &[f64]) {
         let s = &mut self.core.scratch;
         let (qd, dqd, ddqd) = (as_f64_mut(&mut s.qd), as_f64_mut(&mut s.dqd), as_f64_mut(&mut s.ddqd));
         self.controller.reference.eval(t, qd, dqd, ddqd);
-        trig::load_cos_sin(theta, as_f64_pairs_mut(self.core.ws.trig_mut()));
+        self.plant.load(as_lanes(theta), &mut self.core.ws);
+        if let Some(ws) = &mut self.core.model_ws {
+            self.model.load(as_lanes(theta), ws);
+        }
     }
 
     /// The controller's applied torque and tau_hat (NaN unless the paper's
@@ -316,9 +323,9 @@ impl StepOutputs {
     }
 }
 
-impl OdeSystem for ClosedLoop {
+impl<M: ArmModel> OdeSystem for ClosedLoop<M> {
     fn dim(&self) -> usize {
-        3 * self.plant.n()
+        3 * self.plant.dof()
     }
 
     fn rhs(&mut self, t: f64, u: &[f64], du: &mut [f64]) -> Result<()> {

@@ -30,7 +30,7 @@ use super::simulate::{Stepping, RUN_FINISHED};
 use crate::integrate::driver::{interrupted_message, validate, FixedGrid, Output, Status, SAME_POINT};
 use crate::integrate::steppers::Scheme;
 use crate::methods::tableau::Tableau;
-use crate::models::{trig, Lanes, PlanarChain, Real};
+use crate::models::{ArmModel, Lanes, Real};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Runs per pack with AVX-512 and with AVX2: three vectors per number, so
@@ -119,9 +119,9 @@ pub(crate) fn grid_picks(ts: &[f64], grid: &FixedGrid, h: f64) -> Option<Vec<u64
 /// `u0`. None when the runs cannot share a pack or one of them left the path
 /// a pack can follow exactly (divergence, a non-finite state): run them one
 /// by one.
-pub(crate) fn run_pack(
+pub(crate) fn run_pack<M: ArmModel>(
     plan: &PackPlan<'_>,
-    loops: &[ClosedLoop],
+    loops: &[ClosedLoop<M>],
     u0: &[Vec<f64>],
     abort: &AtomicBool,
 ) -> Option<Vec<BatchRun>> {
@@ -130,10 +130,10 @@ pub(crate) fn run_pack(
 
 /// [`run_pack`] with packs of `width` (None unless [`supported`]); the
 /// tests run every width the processor has.
-pub(crate) fn run_pack_at(
+pub(crate) fn run_pack_at<M: ArmModel>(
     width: usize,
     plan: &PackPlan<'_>,
-    loops: &[ClosedLoop],
+    loops: &[ClosedLoop<M>],
     u0: &[Vec<f64>],
     abort: &AtomicBool,
 ) -> Option<Vec<BatchRun>> {
@@ -168,10 +168,10 @@ pub(crate) fn run_pack_at(
 /// # Safety
 /// The processor must run packs of `width` ([`supported`]).
 #[cfg(target_arch = "x86_64")]
-unsafe fn kernel(
+unsafe fn kernel<M: ArmModel>(
     width: usize,
     plan: &PackPlan<'_>,
-    loops: &[ClosedLoop],
+    loops: &[ClosedLoop<M>],
     u0: &[Vec<f64>],
     abort: &AtomicBool,
 ) -> Option<Vec<BatchRun>> {
@@ -187,9 +187,9 @@ unsafe fn kernel(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
-unsafe fn run_pack_avx512<L: LinkCount>(
+unsafe fn run_pack_avx512<L: LinkCount, M: ArmModel>(
     plan: &PackPlan<'_>,
-    loops: &[ClosedLoop; AVX512_PACK],
+    loops: &[ClosedLoop<M>; AVX512_PACK],
     u0: &[Vec<f64>],
     abort: &AtomicBool,
     links: L,
@@ -199,9 +199,9 @@ unsafe fn run_pack_avx512<L: LinkCount>(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn run_pack_avx2<L: LinkCount>(
+unsafe fn run_pack_avx2<L: LinkCount, M: ArmModel>(
     plan: &PackPlan<'_>,
-    loops: &[ClosedLoop; AVX2_PACK],
+    loops: &[ClosedLoop<M>; AVX2_PACK],
     u0: &[Vec<f64>],
     abort: &AtomicBool,
     links: L,
@@ -235,11 +235,11 @@ impl LinkCount for AnyLinks {
 }
 
 /// N closed loops as one: shared plant and model, the laws in lanes.
-struct Pack<'a, const N: usize, L> {
-    loops: &'a [ClosedLoop; N],
+struct Pack<'a, const N: usize, L, M: ArmModel> {
+    loops: &'a [ClosedLoop<M>; N],
     /// The number of links, every run's.
     links: L,
-    core: LoopCore<Lanes<N>>,
+    core: LoopCore<Lanes<N>, M>,
     /// Every run follows the same reference (evaluated once per stage).
     shared_reference: bool,
     /// One run's reference at t (n each).
@@ -248,11 +248,11 @@ struct Pack<'a, const N: usize, L> {
     loaded_at: f64,
 }
 
-impl<'a, const N: usize, L: LinkCount> Pack<'a, N, L> {
+impl<'a, const N: usize, L: LinkCount, M: ArmModel> Pack<'a, N, L, M> {
     /// None unless the runs can share a pack (see the module docs).
-    fn new(loops: &'a [ClosedLoop; N], links: L) -> Option<Pack<'a, N, L>> {
+    fn new(loops: &'a [ClosedLoop<M>; N], links: L) -> Option<Pack<'a, N, L, M>> {
         let first = &loops[0];
-        let fits = |l: &ClosedLoop| {
+        let fits = |l: &ClosedLoop<M>| {
             l.n() == links.get()
                 && l.plant() == first.plant()
                 && l.model() == first.model()
@@ -271,7 +271,7 @@ impl<'a, const N: usize, L: LinkCount> Pack<'a, N, L> {
             // a run without a limit clamps at infinity: the same numbers
             (0..n).map(|i| Lanes(std::array::from_fn(|r| limits[r].map_or(f64::INFINITY, |l| l[i])))).collect()
         });
-        let core = LoopCore::new(n, law, limit, first.fast_paper_pid());
+        let core = LoopCore::new((first.plant(), first.model()), law, limit, first.fast_paper_pid());
         let reference = |r: usize| &loops[r].controller().reference;
         let shared_reference = (1..N).all(|r| reference(r) == reference(0));
         let q = std::array::from_fn(|_| vec![0.0; n]);
@@ -287,7 +287,8 @@ impl<'a, const N: usize, L: LinkCount> Pack<'a, N, L> {
         &self.loops[r].controller().reference
     }
 
-    /// The references at t into the law's scratch, (cos, sin) theta into the workspace.
+    /// The references at t into the law's scratch, the models' position-dependent work at
+    /// theta into their workspaces.
     #[inline(always)]
     fn load(&mut self, t: f64, theta: &[Lanes<N>]) {
         let n = self.n();
@@ -309,9 +310,10 @@ impl<'a, const N: usize, L: LinkCount> Pack<'a, N, L> {
             }
         }
         self.loaded_at = t;
-        for (cs, th) in self.core.ws.trig_mut().iter_mut().zip(theta) {
-            let (sin, cos) = trig::sin_cos_lanes(&th.0);
-            *cs = [Lanes(cos), Lanes(sin)];
+        let first = &self.loops[0];
+        first.plant().load(theta, &mut self.core.ws);
+        if let Some(ws) = &mut self.core.model_ws {
+            first.model().load(theta, ws);
         }
     }
 
@@ -343,7 +345,7 @@ impl<'a, const N: usize, L: LinkCount> Pack<'a, N, L> {
     fn command(&mut self, t: f64, u: &[Lanes<N>]) {
         let n = self.n();
         self.load(t, &u[n..2 * n]);
-        let model: &PlanarChain = self.loops[0].model();
+        let model: &M = self.loops[0].model();
         self.core.command(model, &u[..n], &u[n..2 * n], &u[2 * n..]);
     }
 }
@@ -358,7 +360,7 @@ struct PackRecords<const N: usize> {
 }
 
 impl<const N: usize> PackRecords<N> {
-    fn new<L: LinkCount>(pack: &Pack<'_, N, L>, picks: Option<Vec<u64>>) -> PackRecords<N> {
+    fn new<L: LinkCount, M: ArmModel>(pack: &Pack<'_, N, L, M>, picks: Option<Vec<u64>>) -> PackRecords<N> {
         let targets: [&[f64]; N] = std::array::from_fn(|r| pack.reference(r).final_value());
         let metrics = (0..pack.n()).map(|i| MetricsAccumulator::new(std::array::from_fn(|r| targets[r][i]))).collect();
         PackRecords { metrics, picks, next_pick: 0, picked: vec![(vec![], vec![], vec![]); N] }
@@ -387,9 +389,9 @@ impl<const N: usize> PackRecords<N> {
 /// stepper of [`crate::integrate::steppers::TableauStepper`]: the same grid, stage sums and
 /// counts) over a pack, recording every step into the metrics.
 #[inline(always)]
-fn step_pack<const N: usize, L: LinkCount>(
+fn step_pack<const N: usize, L: LinkCount, M: ArmModel>(
     plan: &PackPlan<'_>,
-    mut pack: Pack<'_, N, L>,
+    mut pack: Pack<'_, N, L, M>,
     u0: &[Vec<f64>],
     abort: &AtomicBool,
 ) -> Option<Vec<BatchRun>> {

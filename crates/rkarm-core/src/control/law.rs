@@ -5,7 +5,7 @@
 
 use super::reference::Reference;
 use crate::error::{CoreError, Result};
-use crate::models::{Lanes, PlanarChain, Real};
+use crate::models::{ArmModel, Lanes, PlanarChain, Real};
 
 /// How the entries of a gain vector are checked ([`Controller::validate`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -255,7 +255,7 @@ impl Law {
 
 /// A law, its reference, and the options every law shares.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Controller {
+pub struct Controller<M = PlanarChain> {
     pub law: Law,
     pub reference: Reference,
     /// |tau_i| <= limit_i (applied torque, after the law); None: unlimited.
@@ -264,12 +264,12 @@ pub struct Controller {
     /// evaluated at every stage of every step).
     pub period: Option<f64>,
     /// The model the controller believes in (M, c, G); None: the plant itself.
-    pub model: Option<PlanarChain>,
+    pub model: Option<M>,
 }
 
-impl Controller {
+impl<M: ArmModel> Controller<M> {
     /// A continuous, unlimited controller on the nominal model.
-    pub fn new(law: Law, reference: Reference) -> Controller {
+    pub fn new(law: Law, reference: Reference) -> Controller<M> {
         Controller { law, reference, torque_limit: None, period: None, model: None }
     }
 
@@ -288,8 +288,11 @@ impl Controller {
             }
         }
         if let Some(m) = &self.model {
-            if m.n() != n {
-                return Err(CoreError::invalid("controller.model", format!("has {} links but the arm has {n}", m.n())));
+            if m.dof() != n {
+                return Err(CoreError::invalid(
+                    "controller.model",
+                    format!("has {} joints but the arm has {n}", m.dof()),
+                ));
             }
         }
         Ok(())
@@ -316,22 +319,12 @@ pub(crate) struct LawScratch<T = f64> {
     pub v: Vec<T>,
     pub zeros: Vec<T>,
     pub g: Vec<T>,
-    /// The inverse dynamics' joint accelerations.
-    pub acc: Vec<[T; 2]>,
 }
 
 impl<T: Real> LawScratch<T> {
     pub fn new(n: usize) -> LawScratch<T> {
         let z = vec![T::splat(0.0); n];
-        LawScratch {
-            qd: z.clone(),
-            dqd: z.clone(),
-            ddqd: z.clone(),
-            v: z.clone(),
-            zeros: z.clone(),
-            g: z,
-            acc: vec![[T::splat(0.0); 2]; n],
-        }
+        LawScratch { qd: z.clone(), dqd: z.clone(), ddqd: z.clone(), v: z.clone(), zeros: z.clone(), g: z }
     }
 }
 
@@ -356,15 +349,15 @@ impl Law {
 impl<T: Real> Law<T> {
     /// The law's torque tau (before limits) and, for the paper's PID,
     /// tau_hat (left as it is by the other laws), at (x, theta, theta') with the
-    /// reference at t in `s` and `trig[k] = [cos, sin] theta_k`, using the
-    /// controller's `model`. Every slice has length n.
+    /// reference at t in `s`, using the controller's `model` with its
+    /// workspace `ws` loaded at theta. Every slice has length n.
     // the laws index gains, reference and state together: plain index loops read best
     #[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
     #[inline(always)]
-    pub(crate) fn torque(
+    pub(crate) fn torque<M: ArmModel>(
         &self,
-        model: &PlanarChain,
-        trig: &[[T; 2]],
+        model: &M,
+        ws: &mut M::Workspace<T>,
         x: &[T],
         theta: &[T],
         dtheta: &[T],
@@ -377,8 +370,8 @@ impl<T: Real> Law<T> {
             Law::PaperPid { .. } => {
                 self.torque_hat(x, theta, dtheta, tau_hat, s);
                 // M tau_hat = ID(theta, 0, tau_hat) - G(theta)
-                model.inverse_dynamics_loaded(trig, &s.zeros, tau_hat, tau, &mut s.acc);
-                model.gravity_loaded(trig, &mut s.g);
+                model.inverse_dynamics_loaded(&s.zeros, tau_hat, tau, ws);
+                model.gravity_loaded(&mut s.g, ws);
                 for (t, g) in tau.iter_mut().zip(&s.g) {
                     *t -= *g;
                 }
@@ -389,7 +382,7 @@ impl<T: Real> Law<T> {
                 }
             }
             Law::PdGravity { kp, kd } => {
-                model.gravity_loaded(trig, &mut s.g);
+                model.gravity_loaded(&mut s.g, ws);
                 for i in 0..n {
                     tau[i] = pd(kp[i], kd[i], i, s, theta, dtheta) + s.g[i];
                 }
@@ -399,7 +392,7 @@ impl<T: Real> Law<T> {
                     let v = s.ddqd[i] + ki[i].mul_add(x[i], pd(kp[i], kd[i], i, s, theta, dtheta));
                     s.v[i] = v;
                 }
-                model.inverse_dynamics_loaded(trig, dtheta, &s.v, tau, &mut s.acc);
+                model.inverse_dynamics_loaded(dtheta, &s.v, tau, ws);
             }
             Law::SlidingMode { lambda, k, phi } => {
                 for i in 0..n {
@@ -407,7 +400,7 @@ impl<T: Real> Law<T> {
                     let surface = lambda[i].mul_add(e, de);
                     s.v[i] = k[i].mul_add(surface.saturate(phi[i]), lambda[i].mul_add(de, s.ddqd[i]));
                 }
-                model.inverse_dynamics_loaded(trig, dtheta, &s.v, tau, &mut s.acc);
+                model.inverse_dynamics_loaded(dtheta, &s.v, tau, ws);
             }
         }
     }

@@ -1,5 +1,5 @@
-//! Closing the loop: controllers for the planar chain and whole closed-loop
-//! runs.
+//! Closing the loop: controllers for any arm ([`crate::models::ArmModel`]; the
+//! planar chain by default) and whole closed-loop runs.
 //!
 //! Layout: [`reference`](mod@reference) set points and quintic paths; [`law`] the control
 //! laws (the 2024 paper's PID, a torque PID, PD with gravity compensation,

@@ -13,6 +13,7 @@ use crate::integrate::driver::{
 use crate::integrate::steppers::Scheme;
 use crate::integrate::steppers::SecondDerivative;
 use crate::integrate::system::OdeSystem;
+use crate::models::ArmModel;
 use crate::with_stepper;
 
 /// Fixed steps of h, or error control.
@@ -54,9 +55,9 @@ pub const RUN_FINISHED: &str = "The simulation reached the end of the time span.
 /// every step or at `t_eval`. A failure (divergence, non-finite state) or an
 /// interrupt keeps what was computed, with the status and message. The
 /// output is limited to [`DEFAULT_MAX_OUTPUT_BYTES`] (see [`simulate_limited`]).
-pub fn simulate(
+pub fn simulate<M: ArmModel>(
     scheme: &Scheme,
-    sys: &mut ClosedLoop,
+    sys: &mut ClosedLoop<M>,
     span: (f64, f64),
     u0: &[f64],
     stepping: &Stepping,
@@ -82,9 +83,9 @@ const SIMULATE_REMEDIES: &str =
 /// before its first step; an adaptive run that reaches the limit stops there
 /// with status -1 and keeps its records.
 #[allow(clippy::too_many_arguments)]
-pub fn simulate_limited(
+pub fn simulate_limited<M: ArmModel>(
     scheme: &Scheme,
-    sys: &mut ClosedLoop,
+    sys: &mut ClosedLoop<M>,
     (t0, t1): (f64, f64),
     u0: &[f64],
     stepping: &Stepping,
@@ -131,9 +132,9 @@ pub fn simulate_limited(
 }
 
 #[allow(clippy::too_many_arguments)]
-fn sampled(
+fn sampled<M: ArmModel>(
     scheme: &Scheme,
-    sys: &mut ClosedLoop,
+    sys: &mut ClosedLoop<M>,
     (t0, t1): (f64, f64),
     u0: &[f64],
     stepping: &Stepping,
@@ -194,9 +195,9 @@ fn sampled(
 /// the end of a segment that is not the `last` is left to the next segment,
 /// whose first record carries the new sample's torque.
 #[allow(clippy::too_many_arguments)]
-fn segment(
+fn segment<M: ArmModel>(
     scheme: &Scheme,
-    sys: &mut ClosedLoop,
+    sys: &mut ClosedLoop<M>,
     (a, b): (f64, f64),
     u: &[f64],
     stepping: &Stepping,
@@ -285,8 +286,8 @@ struct Limits<'a> {
 /// The up-front output check of [`simulate_limited`]: the records a run makes
 /// at least (`known_records`) must fit in `max_output_bytes`. Public so that
 /// a caller that runs a simulation in pieces checks the whole run once.
-pub fn check_output_size(
-    sys: &ClosedLoop,
+pub fn check_output_size<M: ArmModel>(
+    sys: &ClosedLoop<M>,
     span: (f64, f64),
     stepping: &Stepping,
     t_eval: Option<&[f64]>,
@@ -304,7 +305,12 @@ pub fn check_output_size(
 /// The records a run makes at least, known before it starts: the t_eval
 /// times, or with every step recorded the fixed grid's steps (per control
 /// period when sampled), or |t1 - t0| / max_step adaptive steps.
-fn known_records(sys: &ClosedLoop, (t0, t1): (f64, f64), stepping: &Stepping, t_eval: Option<&[f64]>) -> f64 {
+fn known_records<M: ArmModel>(
+    sys: &ClosedLoop<M>,
+    (t0, t1): (f64, f64),
+    stepping: &Stepping,
+    t_eval: Option<&[f64]>,
+) -> f64 {
     if let Some(ts) = t_eval {
         return ts.len() as f64;
     }
@@ -330,8 +336,8 @@ const SEGMENTS_PER_POLL: u64 = 256;
 /// Append states with what acts at them: the applied torque, tau_hat, theta''.
 /// Returns false when the run stopped here (an interrupt, or the output
 /// limit), with the status, message and the records so far in `traj`.
-fn record(
-    sys: &mut ClosedLoop,
+fn record<M: ArmModel>(
+    sys: &mut ClosedLoop<M>,
     traj: &mut Trajectory,
     ts: &[f64],
     us: &[f64],

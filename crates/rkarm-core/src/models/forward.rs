@@ -108,6 +108,11 @@ impl<T: Real> ChainWorkspace<T> {
     pub(crate) fn trig(&self) -> &[[T; 2]] {
         &self.trig
     }
+
+    /// The trig and a per-link scratch of 2-vectors (the inverse dynamics' accelerations).
+    pub(crate) fn trig_and_scratch_mut(&mut self) -> (&[[T; 2]], &mut [[T; 2]]) {
+        (&self.trig, &mut self.vec2)
+    }
 }
 
 impl<T: Scalar> ChainWorkspace<T> {

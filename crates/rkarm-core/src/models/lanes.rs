@@ -17,6 +17,9 @@ use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssi
 /// [`Scalar`] is one; so is [`Lanes`].
 pub trait Real:
     Copy
+    + std::fmt::Debug
+    + Send
+    + Sync
     + Add<Output = Self>
     + Sub<Output = Self>
     + Mul<Output = Self>
@@ -220,6 +223,21 @@ pub fn as_f64_mut(x: &mut [Lanes<1>]) -> &mut [f64] {
 pub fn as_f64_pairs_mut(x: &mut [[Lanes<1>; 2]]) -> &mut [[f64; 2]] {
     // SAFETY: as in as_lanes; arrays of layout-identical elements are layout-identical
     unsafe { std::slice::from_raw_parts_mut(x.as_mut_ptr().cast::<[f64; 2]>(), x.len()) }
+}
+
+/// A pack of width one as its run's numbers (None for a wider pack): the
+/// code written for any width takes a single run's own path.
+#[inline(always)]
+pub fn as_run_slice<const N: usize>(x: &[Lanes<N>]) -> Option<&[f64]> {
+    // SAFETY: for N = 1, Lanes<N> is repr(transparent) over [f64; 1], which has f64's layout
+    (N == 1).then(|| unsafe { std::slice::from_raw_parts(x.as_ptr().cast::<f64>(), x.len()) })
+}
+
+/// [`as_run_slice`] for pairs, mutable.
+#[inline(always)]
+pub fn as_run_pairs_mut<const N: usize>(x: &mut [[Lanes<N>; 2]]) -> Option<&mut [[f64; 2]]> {
+    // SAFETY: as in as_run_slice; arrays of layout-identical elements are layout-identical
+    (N == 1).then(|| unsafe { std::slice::from_raw_parts_mut(x.as_mut_ptr().cast::<[f64; 2]>(), x.len()) })
 }
 
 /// Whether the processor has AVX2 and FMA (checked once by std, then

@@ -1,4 +1,5 @@
-//! Robot-arm models: the planar n-link chain of point masses.
+//! Robot-arm models: the [`ArmModel`] trait and the planar n-link chain of
+//! point masses.
 //!
 //! The model follows Baccouch & Sun (2024), "PID controller for an n-link
 //! revolute robot manipulator": n massless links of lengths `l_i`, a point
@@ -19,7 +20,8 @@
 //! energy, c from the Christoffel symbols of M and G from the potential, by
 //! dual numbers, and show the energy drift of the printed form.
 //!
-//! Layout: [`chain`] the model, its kinematics, energy, M, c, G and the O(n)
+//! Layout: [`arm_model`] the [`ArmModel`] trait, what the control code asks of
+//! any arm (the chain implements it); [`chain`] the model, its kinematics, energy, M, c, G and the O(n)
 //! inverse dynamics; [`forward`] forward dynamics (O(n) articulated-body
 //! recursion or O(n^3) Cholesky of M) and the reusable workspace; [`joints`]
 //! absolute <-> relative angles, rates and torques; `two_link` the closed
@@ -49,6 +51,7 @@
 //! ```
 
 pub mod arm;
+pub mod arm_model;
 pub mod chain;
 pub mod forward;
 pub mod joints;
@@ -61,6 +64,7 @@ mod two_link;
 mod tests;
 
 pub use arm::FreeArm;
+pub use arm_model::ArmModel;
 pub use chain::PlanarChain;
 pub use forward::{Algorithm, ChainWorkspace};
 pub use joints::{
@@ -71,9 +75,9 @@ pub use linearize::Linearizer;
 
 /// The scalar type of the dynamics: `f64`, or any `num-dual` dual number over
 /// `f64` (e.g. [`num_dual::Dual64`]) to carry exact directional derivatives.
-pub trait Scalar: num_dual::DualNum<f64> + Copy {}
+pub trait Scalar: num_dual::DualNum<f64> + Copy + Send + Sync {}
 
-impl<T: num_dual::DualNum<f64> + Copy> Scalar for T {}
+impl<T: num_dual::DualNum<f64> + Copy + Send + Sync> Scalar for T {}
 
 /// Standard gravity in m/s^2, the default of [`PlanarChain::new`].
 pub const STANDARD_GRAVITY: f64 = 9.81;

@@ -3,6 +3,8 @@
 //! error dynamics, torque limits, sampling, divergence.
 
 use super::*;
+
+mod any_arm;
 use crate::integrate::driver::Status;
 use crate::integrate::steppers::Scheme;
 use crate::methods::registry::find;
@@ -144,7 +146,7 @@ fn every_registered_law_builds_from_its_gains_and_checks_them() {
         for (j, g) in law.gains().iter().enumerate() {
             assert_eq!(*g, &[j as f64 + 1.0; 3][..], "{} gain {j}", spec.name);
         }
-        Controller::new(law.clone(), Reference::SetPoint(vec![0.0; 3])).validate(3).unwrap();
+        Controller::<PlanarChain>::new(law.clone(), Reference::SetPoint(vec![0.0; 3])).validate(3).unwrap();
         for (j, g) in spec.gains.iter().enumerate() {
             // left out: zeros or an error naming it
             let others = spec.gains.iter().filter(|o| o.name != g.name).map(|o| (o.name.to_string(), vec![1.0; 3]));
@@ -159,7 +161,10 @@ fn every_registered_law_builds_from_its_gains_and_checks_them() {
             let bad = if g.rule == GainRule::NonNegative { -1.0 } else { f64::NAN };
             let mut l = law.clone();
             l.set_gain(g.name, vec![1.0, bad, 1.0]).unwrap();
-            let e = Controller::new(l, Reference::SetPoint(vec![0.0; 3])).validate(3).unwrap_err().to_string();
+            let e = Controller::<PlanarChain>::new(l, Reference::SetPoint(vec![0.0; 3]))
+                .validate(3)
+                .unwrap_err()
+                .to_string();
             assert!(e.starts_with(&format!("controller.{}: entry 1 is", g.name)), "{e}");
         }
         let e = Law::from_gains(spec.name, [("kq".to_string(), vec![1.0; 3])], 3).unwrap_err().to_string();

@@ -233,15 +233,32 @@ def test_ctrl_c_keeps_the_trajectory_so_far() -> None:
     assert 0 < part.t[-1] < 30 and part.t.size > 1000
 
 
-def test_progress_runs_in_pieces_and_gives_the_same_trajectory() -> None:
+def test_progress_shows_the_same_run_step_for_step() -> None:
+    # the bar reads the time the core reports while it runs: fixed, sampled and adaptive runs are the
+    # runs without it, bit for bit (the adaptive one too: no restart of the step-size selection)
     sc = rkarm.load_scenario("baccouch2024-6.2").with_overrides({"simulation.t_span": [0.0, 3.0]})
-    plain = rkarm.simulate(sc)
-    shown = rkarm.simulate(sc, progress=True)
-    np.testing.assert_allclose(shown.t, plain.t, atol=1e-12)
-    np.testing.assert_allclose(shown.theta, plain.theta, atol=1e-12)
-    np.testing.assert_allclose(shown.tau, plain.tau, atol=1e-9)
-    sampled = sc.with_overrides({"controller.period": 0.05})
-    np.testing.assert_allclose(rkarm.simulate(sampled, progress=True).theta, rkarm.simulate(sampled).theta, atol=1e-12)
+    for case, kw in ((sc, {}), (sc.with_overrides({"controller.period": 0.05}), {}), (sc, {"rtol": 1e-8})):
+        plain, shown = rkarm.simulate(case, **kw), rkarm.simulate(case, progress=True, **kw)
+        for name in ("t", "theta", "tau", "tau_hat"):
+            np.testing.assert_array_equal(getattr(shown, name), getattr(plain, name), err_msg=name)
+
+
+def test_the_core_reports_progress_in_time_and_a_raising_callback_stops_the_run() -> None:
+    arm = rkarm.models.PlanarChain(masses=[1.0, 1.0], lengths=[1.0, 1.0])
+    loop = PDGravity([0.5, 0.0], kp=[50.0, 50.0], kd=[10.0, 10.0])._core_loop(arm, np.zeros(2))
+    u0 = np.zeros(6)
+    seen: list[float] = []
+    rk4 = rkarm.method("RK4")._core
+    raw = loop.simulate(rk4, 0.0, 20.0, u0, 1e-4, None, np.array([0.0, 20.0]), 1 << 30, seen.append)
+    assert raw["status"] == 0 and seen  # the first poll reports at once
+    assert all(0.0 <= t <= 20.0 for t in seen)
+    assert np.isclose(raw["t_stop"], 20.0)
+
+    def refuse(t: float) -> None:
+        raise ValueError(f"stop at {t}")
+
+    with pytest.raises(ValueError, match="stop at"):
+        loop.simulate(rk4, 0.0, 20.0, u0, 1e-4, None, None, 1 << 30, refuse)
 
 
 def test_rkarm_run_writes_what_was_computed_on_ctrl_c(tmp_path) -> None:

@@ -1,5 +1,6 @@
 """Type stubs for the Rust extension ``rkarm._core`` (crates/rkarm-py)."""
 
+from collections.abc import Callable
 from typing import Any, Literal, final
 
 import numpy as np
@@ -298,15 +299,6 @@ class CoreClosedLoop:
     @property
     def dim(self) -> int: ...
     def system(self) -> CoreSystem: ...
-    def check_output_size(
-        self,
-        t0: float,
-        t1: float,
-        h: float | None = None,
-        adaptive: tuple[Any, ...] | None = None,
-        t_eval: NDArray[np.float64] | None = None,
-        max_output_bytes: int = ...,
-    ) -> None: ...
     def simulate(
         self,
         method: CoreMethod,
@@ -317,6 +309,7 @@ class CoreClosedLoop:
         adaptive: tuple[Any, ...] | None = None,
         t_eval: NDArray[np.float64] | None = None,
         max_output_bytes: int = ...,
+        progress: Callable[[float], object] | None = None,
     ) -> dict[str, Any]: ...
 
 def control_metrics(

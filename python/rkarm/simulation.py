@@ -9,7 +9,6 @@ time-major: ``theta[k, i]`` is joint i at ``t[k]``.
 
 from __future__ import annotations
 
-import itertools
 import math
 import warnings
 from collections.abc import Sequence
@@ -286,7 +285,7 @@ def simulate(
     t_eval : array_like, optional
         Record only at these times (default: every step).
     progress : bool
-        Show a progress bar (rich); the run is then made in about 100 pieces.
+        Show a progress bar (rich); the result is the same run's.
     max_output_bytes : int, optional
         The largest output the run may record (t, the state, the torques, theta''
         and the reference at each record; 8 bytes a value). Default: the
@@ -353,7 +352,7 @@ def simulate(
     limit = output_limit(max_output_bytes)
     try:
         if progress:
-            raw = _run_with_progress(loop, m, (t0, t1), u0, h, adaptive, te, controller, limit)
+            raw = _run_with_progress(loop, m, (t0, t1), u0, h, adaptive, te, limit)
         else:
             raw = loop.simulate(m._core, t0, t1, u0, h, adaptive, te, limit)
     except Interrupted as exc:
@@ -378,63 +377,26 @@ def _run_with_progress(
     h: float | None,
     adaptive: tuple[Any, ...] | None,
     t_eval: Array | None,
-    controller: Controller,
     limit: int,
 ) -> dict[str, Any]:
-    """The run in pieces with a progress bar. Piece boundaries lie on the fixed-step grid of a
-    continuous controller, or on the sample instants of a sampled one (where the core restarts
-    the grid anyway), so a fixed-step result equals the one-piece run (to round-off in t); an
-    adaptive run restarts its step-size selection at each boundary."""
+    """The whole run with a progress bar: the core reports the time it has reached about every
+    0.1 s, so the result is the run without the bar, step for step."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-    loop.check_output_size(span[0], span[1], h, adaptive, t_eval, limit)  # once for the whole run, not per piece
     t0, t1 = span
-    unit = controller.period or h or (t1 - t0) / 100
-    per_piece = max(1, round((t1 - t0) / unit / 100))
-    edges = [t0 + k * per_piece * unit for k in range(int((t1 - t0) / (per_piece * unit)) + 1)]
-    edges = [e for e in edges if e < t1 - 1e-9 * (t1 - t0)] + [t1]
-    pieces: list[dict[str, Any]] = []
-    u = u0
     columns = (TextColumn("simulating"), BarColumn(), TextColumn("t = {task.fields[t]:.3g}"), TimeRemainingColumn())
     with Progress(*columns) as bar:
         task = bar.add_task("run", total=t1 - t0, t=t0)
-        for a, b in itertools.pairwise(edges):
-            te = None
-            if t_eval is not None:
-                last = b == t1
-                te = t_eval[(t_eval >= a) & ((t_eval < b) | last)]
-            try:
-                raw = loop.simulate(m._core, a, b, u, h, adaptive, te, limit)
-                pieces.append(raw)
-                bar.update(task, completed=b - t0, t=b)
-            except Interrupted as exc:
-                if isinstance(exc.partial, dict):
-                    pieces.append(exc.partial)
-                raise Interrupted(str(exc), _join(pieces, every_step=t_eval is None)) from None
-            except KeyboardInterrupt:
-                # Ctrl-C between two pieces (in Python, not in the core)
-                raise Interrupted(f"interrupted at t = {a:g}", _join(pieces, every_step=t_eval is None)) from None
-            if raw["status"] != 0 or raw["u"].shape[1] == 0:
-                break
-            u = np.asarray(raw["u_end"], dtype=np.float64)
-    return _join(pieces, every_step=t_eval is None)
+        reached = [t0]
 
+        def advance(t: float) -> None:
+            # the records' pass after the integration reports its times again: the bar never goes back
+            reached[0] = max(reached[0], t)
+            bar.update(task, completed=reached[0] - t0, t=reached[0])
 
-def _join(pieces: list[dict[str, Any]], every_step: bool) -> dict[str, Any]:
-    """Concatenate piece results (each piece's first record repeats the previous one's last
-    when every step is recorded)."""
-    if not pieces:
-        raise InvalidArgumentError("simulate: nothing was computed")
-    out = dict(pieces[-1])
-    for key in ("t",):
-        parts = [p[key] if (i == 0 or not every_step) else p[key][1:] for i, p in enumerate(pieces)]
-        out[key] = np.concatenate(parts)
-    for key in ("u", "tau", "tau_hat", "ddtheta", "reference"):
-        parts = [p[key] if (i == 0 or not every_step) else p[key][:, 1:] for i, p in enumerate(pieces)]
-        out[key] = np.concatenate(parts, axis=1)
-    for key in ("nfev", "nsteps", "naccept", "nreject", "samples"):
-        out[key] = sum(int(p[key]) for p in pieces)
-    return out
+        raw = loop.simulate(m._core, t0, t1, u0, h, adaptive, t_eval, limit, advance)
+        bar.update(task, completed=float(raw["t_stop"]) - t0, t=float(raw["t_stop"]))
+    return raw
 
 
 def _trajectory(

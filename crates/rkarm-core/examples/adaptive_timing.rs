@@ -46,7 +46,7 @@ fn main() {
             &y0,
             &opts,
             &mut NoEvents,
-            &mut || true,
+            &mut |_| true,
         )
         .unwrap()
     };

@@ -70,7 +70,7 @@ fn main() {
                 &u,
                 &Stepping::Fixed { h: 0.001 },
                 Some(&[300.0]),
-                &mut || true,
+                &mut |_| true,
             )
             .unwrap();
             start.elapsed().as_nanos() as f64 / tr.nsteps as f64

@@ -54,8 +54,8 @@ const Y0: [f64; 4] = [0.4, 0.0, 0.0, 2.0];
 fn a_new_family_runs_under_the_fixed_step_driver() {
     let tab = Tableau::from_spec(find("Heun").unwrap());
     let opts = FixedOptions::new(0.01, Output::EveryStep);
-    let ours = integrate_fixed(Heun::new(4), &mut Kepler, (0.0, 3.0), &Y0, &opts, &mut || true).unwrap();
-    let registry = integrate_fixed(TableauStepper::new(&tab, 4), &mut Kepler, (0.0, 3.0), &Y0, &opts, &mut || true);
+    let ours = integrate_fixed(Heun::new(4), &mut Kepler, (0.0, 3.0), &Y0, &opts, &mut |_| true).unwrap();
+    let registry = integrate_fixed(TableauStepper::new(&tab, 4), &mut Kepler, (0.0, 3.0), &Y0, &opts, &mut |_| true);
     let registry = registry.unwrap();
     assert_eq!(ours.y, registry.y);
     assert_eq!((ours.nsteps, ours.nfev), (300, 600));
@@ -67,7 +67,7 @@ fn a_new_family_is_adaptive_by_step_doubling() {
     let tab = Tableau::from_spec(find("Heun").unwrap());
     let opts = AdaptiveOptions { rtol: 1e-6, atol: vec![1e-9], dense_output: true, ..Default::default() };
     let run = |out: Result<rkarm_core::integrate::adaptive::AdaptiveSolution>| out.unwrap();
-    let ours = run(integrate_adaptive(Heun::new(4), &mut Kepler, (0.0, 3.0), &Y0, &opts, &mut NoEvents, &mut || true));
+    let ours = run(integrate_adaptive(Heun::new(4), &mut Kepler, (0.0, 3.0), &Y0, &opts, &mut NoEvents, &mut |_| true));
     let registry = run(integrate_adaptive(
         TableauStepper::new(&tab, 4),
         &mut Kepler,
@@ -75,7 +75,7 @@ fn a_new_family_is_adaptive_by_step_doubling() {
         &Y0,
         &opts,
         &mut NoEvents,
-        &mut || true,
+        &mut |_| true,
     ));
     assert!(ours.step_doubling && registry.step_doubling);
     assert_eq!((ours.sol.t, ours.sol.y), (registry.sol.t, registry.sol.y));

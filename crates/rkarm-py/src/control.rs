@@ -13,8 +13,7 @@ use pyo3::types::{PyDict, PyList};
 use rkarm_core::control::law::GainRule;
 use rkarm_core::control::metrics::joint_metrics;
 use rkarm_core::control::{
-    check_output_size, simulate_limited, BatchOptions, BatchRun, ClosedLoop, Controller, Law, Reference, Stepping,
-    Trajectory,
+    simulate_limited, BatchOptions, BatchRun, ClosedLoop, Controller, Law, Reference, Stepping, Trajectory,
 };
 use rkarm_core::integrate::adaptive::AdaptiveOptions;
 use rkarm_core::integrate::driver::Status;
@@ -130,33 +129,15 @@ impl CoreClosedLoop {
         CoreSystem { inner: Builtin::ClosedLoop(Box::new(self.inner.clone())) }
     }
 
-    /// The output check that `simulate` makes before its first step, alone:
-    /// for a run made in pieces (the progress bar), checked once for the
-    /// whole span; raises the same error `simulate` would.
-    #[pyo3(signature = (t0, t1, h = None, adaptive = None, t_eval = None,
-                        max_output_bytes = rkarm_core::integrate::driver::DEFAULT_MAX_OUTPUT_BYTES))]
-    #[allow(clippy::too_many_arguments)]
-    fn check_output_size(
-        &self,
-        py: Python<'_>,
-        t0: f64,
-        t1: f64,
-        h: Option<f64>,
-        adaptive: Option<AdaptiveSpec>,
-        t_eval: Option<PyReadonlyArray1<'_, f64>>,
-        max_output_bytes: u64,
-    ) -> PyResult<()> {
-        let stepping = stepping_from(py, h, adaptive)?;
-        let t_eval = t_eval.map(|t| t.as_array().to_vec());
-        check_output_size(&self.inner, (t0, t1), &stepping, t_eval.as_deref(), max_output_bytes)
-            .map_err(|e| to_py(py, e))
-    }
-
     /// A whole run: fixed steps `h`, or `adaptive`. Returns a dict of arrays
     /// (u: 3n x m; tau, tau_hat, ddtheta: n x m) and the counts; raises
     /// `rkarm.errors.Interrupted` with the partial dict on Ctrl-C.
+    /// `progress(t)`, if given, is called with the time reached about every
+    /// 0.1 s while the run goes on (the records' pass after the integration
+    /// reports its times again); an exception it raises stops the run.
     #[pyo3(signature = (method, t0, t1, u0, h = None, adaptive = None, t_eval = None,
-                        max_output_bytes = rkarm_core::integrate::driver::DEFAULT_MAX_OUTPUT_BYTES))]
+                        max_output_bytes = rkarm_core::integrate::driver::DEFAULT_MAX_OUTPUT_BYTES,
+                        progress = None))]
     #[allow(clippy::too_many_arguments)]
     fn simulate<'py>(
         &self,
@@ -169,6 +150,7 @@ impl CoreClosedLoop {
         adaptive: Option<AdaptiveSpec>,
         t_eval: Option<PyReadonlyArray1<'py, f64>>,
         max_output_bytes: u64,
+        progress: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         guarded(py, || {
             let stepping = stepping_from(py, h, adaptive)?;
@@ -177,14 +159,27 @@ impl CoreClosedLoop {
             let mut sys = self.inner.clone();
             let scheme = method.scheme.clone();
             let mut interrupt: Option<PyErr> = None;
+            let mut report = progress.map(|cb| Reporter::new(cb.unbind()));
             let traj = py
                 .detach(|| {
                     let t_eval = t_eval.as_deref();
-                    simulate_limited(&scheme, &mut sys, (t0, t1), &u0, &stepping, t_eval, max_output_bytes, &mut || {
-                        poll_signals(&mut interrupt)
-                    })
+                    let mut keep_going =
+                        |t| poll_signals(&mut interrupt) && report.as_mut().is_none_or(|r| r.report(t));
+                    simulate_limited(
+                        &scheme,
+                        &mut sys,
+                        (t0, t1),
+                        &u0,
+                        &stepping,
+                        t_eval,
+                        max_output_bytes,
+                        &mut keep_going,
+                    )
                 })
                 .map_err(|e| to_py(py, e))?;
+            if let Some(e) = report.and_then(|r| r.error) {
+                return Err(e);
+            }
             let interrupt = interrupt.or_else(|| late_signal(py));
             let d = trajectory_dict(py, &traj)?;
             if traj.status == Some(Status::Interrupted) || interrupt.is_some() {
@@ -193,6 +188,37 @@ impl CoreClosedLoop {
                 return Err(interrupted_error(py, message, d.into_any())?);
             }
             Ok(d)
+        })
+    }
+}
+
+/// A run's progress callback, called with the time reached at most every
+/// [`Reporter::EVERY`]; the first exception it raises stops the run.
+struct Reporter {
+    callback: Py<PyAny>,
+    last: Option<std::time::Instant>,
+    error: Option<PyErr>,
+}
+
+impl Reporter {
+    const EVERY: std::time::Duration = std::time::Duration::from_millis(100);
+
+    fn new(callback: Py<PyAny>) -> Reporter {
+        Reporter { callback, last: None, error: None }
+    }
+
+    /// false: the callback raised (the run stops, the error is kept).
+    fn report(&mut self, t: f64) -> bool {
+        if self.last.is_some_and(|l| l.elapsed() < Self::EVERY) {
+            return true;
+        }
+        self.last = Some(std::time::Instant::now());
+        Python::attach(|py| match self.callback.bind(py).call1((t,)) {
+            Ok(_) => true,
+            Err(e) => {
+                self.error = Some(e);
+                false
+            }
         })
     }
 }

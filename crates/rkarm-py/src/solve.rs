@@ -207,7 +207,7 @@ pub fn solve_fixed<'py>(
             let sol = py
                 .detach(|| {
                     with_stepper!(&*tab, n, second, |k| with_concrete_system!(&mut sys, s => {
-                        integrate_fixed(k, s, (t0, t1), &y0, &opts, &mut || poll_signals(&mut interrupt))
+                        integrate_fixed(k, s, (t0, t1), &y0, &opts, &mut |_| poll_signals(&mut interrupt))
                     }))
                 })
                 .map_err(|e| to_py(py, e))?;
@@ -217,7 +217,7 @@ pub fn solve_fixed<'py>(
         }
         let mut sys = PyCallable::new(py, fun, args, y0.len());
         sys.derivatives = Derivatives { jac, jvp, dfdt };
-        let mut keep_going = || py.check_signals().is_ok();
+        let mut keep_going = |_: f64| py.check_signals().is_ok();
         let sol =
             with_stepper!(&*tab, n, second, |k| integrate_fixed(k, &mut sys, (t0, t1), &y0, &opts, &mut keep_going))
                 .map_err(|e| to_py(py, e))?;
@@ -498,13 +498,13 @@ pub fn solve_adaptive<'py>(
                 let mut interrupt: Option<PyErr> = None;
                 let r = py.detach(|| {
                     with_stepper!(&*tab, n, second, |k| with_concrete_system!(&mut sys, s => {
-                        integrate_adaptive(k, s, (t0, t1), &y0, &opts, &mut native, &mut || poll_signals(&mut interrupt))
+                        integrate_adaptive(k, s, (t0, t1), &y0, &opts, &mut native, &mut |_| poll_signals(&mut interrupt))
                     }))
                 });
                 (r, interrupt) // a signal after the last poll is looked for once, below
             }
             Some(mut sys) => {
-                let mut keep_going = || py.check_signals().is_ok();
+                let mut keep_going = |_: f64| py.check_signals().is_ok();
                 let r = with_stepper!(&*tab, n, second, |k| {
                     integrate_adaptive(k, &mut sys, (t0, t1), &y0, &opts, &mut ev, &mut keep_going)
                 });
@@ -513,7 +513,7 @@ pub fn solve_adaptive<'py>(
             None => {
                 let mut sys = PyCallable::new(py, fun, args, y0.len());
                 sys.derivatives = Derivatives { jac, jvp, dfdt };
-                let mut keep_going = || py.check_signals().is_ok();
+                let mut keep_going = |_: f64| py.check_signals().is_ok();
                 let r = with_stepper!(&*tab, n, second, |k| {
                     if use_native {
                         integrate_adaptive(k, &mut sys, (t0, t1), &y0, &opts, &mut native, &mut keep_going)

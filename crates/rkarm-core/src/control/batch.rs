@@ -125,7 +125,7 @@ fn one_run<M: ArmModel>(
             records: None,
         });
     }
-    let mut keep_going = || !abort.load(Ordering::Relaxed);
+    let mut keep_going = |_| !abort.load(Ordering::Relaxed);
     // every step, for the metrics
     let traj = simulate(scheme, &mut sys, opts.span, u0, opts.stepping, None, &mut keep_going)?;
     let metrics = metrics_of(&traj, sys.controller().reference.final_value());

@@ -62,7 +62,7 @@ pub fn simulate<M: ArmModel>(
     u0: &[f64],
     stepping: &Stepping,
     t_eval: Option<&[f64]>,
-    keep_going: &mut dyn FnMut() -> bool,
+    keep_going: &mut dyn FnMut(f64) -> bool,
 ) -> Result<Trajectory> {
     simulate_limited(scheme, sys, span, u0, stepping, t_eval, DEFAULT_MAX_OUTPUT_BYTES, keep_going)
 }
@@ -91,7 +91,7 @@ pub fn simulate_limited<M: ArmModel>(
     stepping: &Stepping,
     t_eval: Option<&[f64]>,
     max_output_bytes: u64,
-    keep_going: &mut dyn FnMut() -> bool,
+    keep_going: &mut dyn FnMut(f64) -> bool,
 ) -> Result<Trajectory> {
     if !(t0.is_finite() && t1.is_finite() && t1 > t0) {
         return Err(CoreError::invalid("t_span", format!("needs finite t0 < t1, got ({t0}, {t1})")));
@@ -155,7 +155,7 @@ fn sampled<M: ArmModel>(
         let (a, b) = (grid.at(k), if last { t1 } else { grid.at(k + 1) });
         // the driver polls every few thousand steps of one segment, which a
         // short control period never reaches: poll here too
-        if k > 0 && k % SEGMENTS_PER_POLL == 0 && !(limits.keep_going)() {
+        if k > 0 && k % SEGMENTS_PER_POLL == 0 && !(limits.keep_going)(a) {
             traj.status = Some(Status::Interrupted);
             traj.message = interrupted_message(a);
             traj.t_stop = a;
@@ -276,7 +276,7 @@ fn segment<M: ArmModel>(
 
 /// What bounds a run besides its span: the interrupt poll and the output limit.
 struct Limits<'a> {
-    keep_going: &'a mut dyn FnMut() -> bool,
+    keep_going: &'a mut dyn FnMut(f64) -> bool,
     max_output_bytes: u64,
     /// Records made since the torque pass last polled (counted across the
     /// segments of a sampled run, whose segments are often short).
@@ -350,7 +350,7 @@ fn record<M: ArmModel>(
         limits.since_poll += 1;
         if k > 0 && limits.since_poll >= RECORDS_PER_POLL {
             limits.since_poll = 0;
-            let stop = if !(limits.keep_going)() {
+            let stop = if !(limits.keep_going)(ts[k - 1]) {
                 Some((Status::Interrupted, interrupted_message(ts[k - 1])))
             } else if traj.t.len() as u64 * record_bytes > limits.max_output_bytes {
                 let bytes = (traj.t.len() as u64 * record_bytes) as f64;

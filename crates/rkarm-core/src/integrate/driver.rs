@@ -252,14 +252,15 @@ pub(crate) fn validate_t_eval(ts: &[f64], (t0, t1): (f64, f64), slack: f64) -> R
 
 /// Integrate with fixed steps of `stepper` (made for `sys.dim()` values; see
 /// [`crate::with_stepper!`]). `keep_going` is polled every few thousand steps
-/// (return false to interrupt, e.g. on Ctrl-C); the partial solution is kept.
+/// with the time reached (for a progress bar; return false to interrupt, e.g.
+/// on Ctrl-C); the partial solution is kept.
 pub fn integrate_fixed<K: Stepper, S: OdeSystem + ?Sized>(
     mut stepper: K,
     sys: &mut S,
     (t0, t1): (f64, f64),
     y0: &[f64],
     opts: &FixedOptions,
-    keep_going: &mut dyn FnMut() -> bool,
+    keep_going: &mut dyn FnMut(f64) -> bool,
 ) -> Result<Solution> {
     let (h, output) = (opts.h, &opts.output);
     let n = sys.dim();
@@ -341,7 +342,7 @@ pub fn integrate_fixed<K: Stepper, S: OdeSystem + ?Sized>(
                 next_target += 1;
             }
         }
-        if sol.nsteps.is_multiple_of(4096) && !keep_going() {
+        if sol.nsteps.is_multiple_of(4096) && !keep_going(t) {
             sol.status = Status::Interrupted;
             sol.message = interrupted_message(t);
             sol.t_stop = t;
@@ -387,7 +388,7 @@ mod tests {
             (0.0, 1.0),
             &[1.0],
             &FixedOptions::new(0.3, Output::EveryStep),
-            &mut || true,
+            &mut |_| true,
         )
         .unwrap();
         assert_eq!(sol.t.len(), 5);
@@ -407,7 +408,7 @@ mod tests {
             (0.0, 1.0),
             &[1.0],
             &FixedOptions::new(0.1, Output::EveryStep),
-            &mut || true,
+            &mut |_| true,
         )
         .unwrap();
         let at = integrate_fixed(
@@ -416,7 +417,7 @@ mod tests {
             (0.0, 1.0),
             &[1.0],
             &FixedOptions::new(0.1, Output::At(vec![0.0, 0.3, 1.0])),
-            &mut || true,
+            &mut |_| true,
         )
         .unwrap();
         assert_eq!(at.t, vec![0.0, 0.3, 1.0]);
@@ -428,7 +429,7 @@ mod tests {
             (0.0, 1.0),
             &[1.0],
             &FixedOptions::new(0.1, Output::At(vec![0.25])),
-            &mut || true,
+            &mut |_| true,
         )
         .unwrap();
         assert_eq!(off.nsteps, 11);
@@ -445,7 +446,7 @@ mod tests {
             (0.0, 1.0),
             &[1.0],
             &FixedOptions::new(0.1, Output::EveryStep),
-            &mut || true,
+            &mut |_| true,
         )
         .unwrap();
         assert_eq!(sol.nfev, 7 + 9 * 6);
@@ -460,7 +461,7 @@ mod tests {
             (1.0, 0.0),
             &[1.0],
             &FixedOptions::new(0.01, Output::EveryStep),
-            &mut || true,
+            &mut |_| true,
         )
         .unwrap();
         assert!((sol.y.last().unwrap() - 1f64.exp()).abs() < 1e-9);
@@ -477,7 +478,7 @@ mod tests {
                 (t0, t1),
                 &[y0],
                 &FixedOptions::new(h, Output::EveryStep),
-                &mut || true
+                &mut |_| true
             )
             .is_err());
         }
@@ -493,7 +494,7 @@ mod tests {
                 span,
                 &[1.0],
                 &FixedOptions::new(h, Output::EveryStep),
-                &mut || true,
+                &mut |_| true,
             )
             .unwrap();
             assert_eq!(sol.nsteps, 1);
@@ -506,7 +507,7 @@ mod tests {
             (0.0, 1.0),
             &[1.0],
             &FixedOptions::new(1e9, Output::At(vec![0.5, 1.0])),
-            &mut || true,
+            &mut |_| true,
         )
         .unwrap();
         assert_eq!(at.nsteps, 2);
@@ -518,10 +519,10 @@ mod tests {
         let tab = scheme("RK4");
         let mut opts = FixedOptions::new(1e-3, Output::EveryStep);
         opts.max_output_bytes = 1000;
-        let e = integrate_fixed(one(&tab), &mut decay(), (0.0, 1.0), &[1.0], &opts, &mut || true).unwrap_err();
+        let e = integrate_fixed(one(&tab), &mut decay(), (0.0, 1.0), &[1.0], &opts, &mut |_| true).unwrap_err();
         assert!(e.to_string().starts_with("output: ") && e.to_string().contains("t_eval"), "{e}");
         opts.output = Output::At(vec![1.0]);
-        assert!(integrate_fixed(one(&tab), &mut decay(), (0.0, 1.0), &[1.0], &opts, &mut || true).is_ok());
+        assert!(integrate_fixed(one(&tab), &mut decay(), (0.0, 1.0), &[1.0], &opts, &mut |_| true).is_ok());
     }
 
     #[test]
@@ -534,7 +535,7 @@ mod tests {
             (0.0, 1.0),
             &[1.0],
             &FixedOptions::new(0.1, Output::EveryStep),
-            &mut || true,
+            &mut |_| true,
         )
         .unwrap();
         assert_eq!(sol.status, Status::Failed);

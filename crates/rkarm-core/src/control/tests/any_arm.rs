@@ -174,12 +174,12 @@ fn every_law_on_another_arm_is_its_one_link_runs() {
             let c = controller(kind, &[0, 1, 2], limited, mismatched.then(|| believed.clone()));
             let mut sys = ClosedLoop::new(arm.clone(), c).unwrap();
             assert_eq!(sys.model() == sys.plant(), !mismatched);
-            let all = simulate(&rk4(), &mut sys, (0.0, 1.5), &u0(&[0, 1, 2]), &stepping, None, &mut || true).unwrap();
+            let all = simulate(&rk4(), &mut sys, (0.0, 1.5), &u0(&[0, 1, 2]), &stepping, None, &mut |_| true).unwrap();
             assert_eq!(all.status, Some(Status::Finished), "{what}: {}", all.message);
             for i in 0..3 {
                 let model = mismatched.then(|| one_link(&believed, i));
                 let mut one = ClosedLoop::new(one_link(&arm, i), controller(kind, &[i], limited, model)).unwrap();
-                let alone = simulate(&rk4(), &mut one, (0.0, 1.5), &u0(&[i]), &stepping, None, &mut || true).unwrap();
+                let alone = simulate(&rk4(), &mut one, (0.0, 1.5), &u0(&[i]), &stepping, None, &mut |_| true).unwrap();
                 assert_eq!(alone.t, all.t, "{what}");
                 for k in 0..all.t.len() {
                     for (part, scale) in [(0, 1.0), (1, 1.0), (2, 10.0)] {
@@ -226,7 +226,7 @@ fn packs_of_another_arm_equal_their_runs() {
         let batch = simulate_batch(&rk4(), &loops, &u0s, &opts, &abort, &AtomicUsize::new(0)).unwrap();
         for (r, sys) in loops.iter().enumerate() {
             let mut one = sys.clone();
-            let alone = simulate(&rk4(), &mut one, (0.0, 1.0), &u0s[r], &stepping, None, &mut || true).unwrap();
+            let alone = simulate(&rk4(), &mut one, (0.0, 1.0), &u0s[r], &stepping, None, &mut |_| true).unwrap();
             for run in [&packed[r], &batch[r]] {
                 assert_eq!(run.status, Status::Finished, "law {kind} run {r}: {}", run.message);
                 let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();

@@ -26,7 +26,7 @@ fn paper_pid(target: Vec<f64>) -> Controller {
 
 fn run(ctrl: Controller, u0: &[f64], t1: f64, h: f64) -> Trajectory {
     let mut sys = ClosedLoop::new(three_link(), ctrl).unwrap();
-    simulate(&rk4(), &mut sys, (0.0, t1), u0, &Stepping::Fixed { h }, None, &mut || true).unwrap()
+    simulate(&rk4(), &mut sys, (0.0, t1), u0, &Stepping::Fixed { h }, None, &mut |_| true).unwrap()
 }
 
 const HALF_PI: f64 = std::f64::consts::FRAC_PI_2;
@@ -208,8 +208,8 @@ fn a_batch_equals_its_runs_one_by_one() {
     assert_eq!(done.into_inner(), loops.len());
     for (sys, run) in loops.iter().zip(&runs) {
         let mut one = sys.clone();
-        let every = simulate(&rk4(), &mut one, (0.0, 2.0), &u0(), &stepping, None, &mut || true).unwrap();
-        let sampled = simulate(&rk4(), &mut one, (0.0, 2.0), &u0(), &stepping, Some(&ts), &mut || true).unwrap();
+        let every = simulate(&rk4(), &mut one, (0.0, 2.0), &u0(), &stepping, None, &mut |_| true).unwrap();
+        let sampled = simulate(&rk4(), &mut one, (0.0, 2.0), &u0(), &stepping, Some(&ts), &mut |_| true).unwrap();
         assert_eq!(run.u_end, every.u_end);
         // bit for bit, NaN included (a settling time that is not reached)
         let bits = |m: &[metrics::JointMetrics]| -> Vec<u64> {
@@ -293,7 +293,7 @@ fn packs_equal_their_runs(links: usize, runs: usize) {
             }
             for (r, (sys, run)) in results.iter().flat_map(|b| loops.iter().zip(b)).enumerate() {
                 let mut one = sys.clone();
-                let every = simulate(&scheme, &mut one, (0.0, 1.5), &u0(), &stepping, None, &mut || true).unwrap();
+                let every = simulate(&scheme, &mut one, (0.0, 1.5), &u0(), &stepping, None, &mut |_| true).unwrap();
                 let what = format!("{links} links, law {kind}, limited {limited}, run {r}");
                 assert_eq!(run.status, Status::Finished, "{what}: {}", run.message);
                 assert_eq!(
@@ -346,7 +346,7 @@ fn a_pack_with_a_diverging_run_falls_back_to_one_by_one() {
     assert!(batch[1].message.contains("diverged"), "{}", batch[1].message);
     for (sys, run) in loops.iter().zip(&batch) {
         let mut one = sys.clone();
-        let every = simulate(&rk4(), &mut one, (0.0, 30.0), &u0(), &stepping, None, &mut || true).unwrap();
+        let every = simulate(&rk4(), &mut one, (0.0, 30.0), &u0(), &stepping, None, &mut |_| true).unwrap();
         assert_eq!((&run.u_end, run.t_stop, &run.message), (&every.u_end, every.t_stop, &every.message));
     }
 }
@@ -385,6 +385,6 @@ fn a_batch_rejects_unsorted_output_times() {
         .to_string();
     assert!(err.contains("sorted"), "{err}");
     let mut one = loops[0].clone();
-    let single = simulate(&rk4(), &mut one, (0.0, 2.0), &u0(), &stepping, Some(&ts), &mut || true).unwrap_err();
+    let single = simulate(&rk4(), &mut one, (0.0, 2.0), &u0(), &stepping, Some(&ts), &mut |_| true).unwrap_err();
     assert_eq!(single.to_string(), err);
 }

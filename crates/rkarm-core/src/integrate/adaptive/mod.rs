@@ -126,7 +126,7 @@ pub fn integrate_adaptive<K: Stepper + Clone, S: OdeSystem + ?Sized, E: Events +
     y0: &[f64],
     opts: &AdaptiveOptions,
     events: &mut E,
-    keep_going: &mut dyn FnMut() -> bool,
+    keep_going: &mut dyn FnMut(f64) -> bool,
 ) -> Result<AdaptiveSolution> {
     let sizes = (sys.dim(), events.count());
     // made and run in place: a short run's cost is mostly fixed, moves of the run's state included
@@ -306,7 +306,7 @@ mod tests {
             &Y0,
             &opts,
             &mut NoEvents,
-            &mut || true,
+            &mut |_| true,
         )
         .unwrap();
         assert_eq!((s.sol.nfev + 1, s.sol.nsteps, s.naccept, s.nreject), (1430, 238, 217, 21), "{}", s.sol.message);
@@ -329,7 +329,7 @@ mod tests {
             let opts = AdaptiveOptions { rtol: 1e-8, atol: vec![1e-8], dense_output: true, ..Default::default() };
             let (span, stepper) = ((0.0, PERIOD), TableauStepper::new(&tab, 4));
             let whole =
-                integrate_adaptive(stepper.clone(), &mut Arenstorf, span, &Y0, &opts, &mut NoEvents, &mut || true)
+                integrate_adaptive(stepper.clone(), &mut Arenstorf, span, &Y0, &opts, &mut NoEvents, &mut |_| true)
                     .unwrap();
             match start_adaptive(stepper, &mut Arenstorf, span, &Y0, &opts, &mut NoEvents, false).unwrap() {
                 StartedRun::Own(run) => check_steps(run, &whole),

@@ -223,12 +223,12 @@ impl<K: Stepper, O: Borrow<AdaptiveOptions>> AdaptiveRun<K, O> {
     }
 
     /// Accepted steps until the run ends, or (`keep_going` None) one.
-    /// `keep_going` is polled every 1024 accepted steps.
+    /// `keep_going` is polled every 1024 accepted steps with the time reached.
     fn advance<S: OdeSystem + ?Sized, E: Events + ?Sized>(
         &mut self,
         sys: &mut S,
         events: &mut E,
-        keep_going: Option<&mut dyn FnMut() -> bool>,
+        keep_going: Option<&mut dyn FnMut(f64) -> bool>,
     ) -> bool {
         let mut work = std::mem::take(&mut self.work);
         let going = self.steps(sys, events, &mut work, keep_going);
@@ -242,7 +242,7 @@ impl<K: Stepper, O: Borrow<AdaptiveOptions>> AdaptiveRun<K, O> {
         sys: &mut S,
         events: &mut E,
         work: &mut [f64],
-        mut keep_going: Option<&mut dyn FnMut() -> bool>,
+        mut keep_going: Option<&mut dyn FnMut(f64) -> bool>,
     ) -> bool {
         let n = self.n;
         let (mut y, mut y_new, err, err3, mut f0, mut f_new) = roles(work, n, self.flip);
@@ -359,7 +359,7 @@ impl<K: Stepper, O: Borrow<AdaptiveOptions>> AdaptiveRun<K, O> {
             h = (h.abs() * factor).min(self.hmax) * self.dir;
             self.h = h;
             let Some(keep_going) = keep_going.as_mut() else { return true };
-            if self.out.naccept.is_multiple_of(1024) && !keep_going() {
+            if self.out.naccept.is_multiple_of(1024) && !keep_going(t) {
                 self.interrupt();
                 return false;
             }
@@ -470,7 +470,7 @@ impl<K: Stepper, O: Borrow<AdaptiveOptions>> AdaptiveRun<K, O> {
         sys: &mut S,
         y0: &[f64],
         events: &mut E,
-        keep_going: &mut dyn FnMut() -> bool,
+        keep_going: &mut dyn FnMut(f64) -> bool,
     ) -> Result<AdaptiveSolution> {
         self.begin(sys, y0, events)?;
         self.advance(sys, events, Some(keep_going));

@@ -43,7 +43,7 @@ fn crate_driver_with_rk4_matches_a_hand_written_rk4() {
         (0.0, h * steps as f64),
         &y0,
         &crate::integrate::driver::FixedOptions::new(h, Output::EveryStep),
-        &mut || true,
+        &mut |_| true,
     )
     .unwrap();
     let mut y = y0.clone();

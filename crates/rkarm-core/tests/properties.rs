@@ -11,7 +11,7 @@ use rkarm_core::integrate::steppers::{Stepper, TableauStepper};
 use rkarm_core::integrate::system::{LinearSystem, OdeSystem};
 use rkarm_core::methods::number::{parse_checked, parse_exact, to_f64, MAX_DIGITS, MAX_EXPONENT};
 use rkarm_core::methods::registry::builtin;
-use rkarm_core::methods::spec::RawMethod;
+use rkarm_core::methods::spec::TableauText;
 use rkarm_core::methods::tableau::Tableau;
 use rkarm_core::{CoreError, Result};
 
@@ -221,7 +221,7 @@ fn method_shaped() -> impl Strategy<Value = String> {
 }
 
 fn load(text: &str) -> Result<()> {
-    RawMethod::from_toml_str(text, "case.toml")?.build(false).map(|_| ())
+    TableauText::from_toml_str(text, "case.toml")?.build(false).map(|_| ())
 }
 
 fn names_the_file_and_a_key(e: &CoreError) -> bool {

@@ -5,8 +5,8 @@ use pyo3::prelude::*;
 use rkarm_core::integrate::steppers::Scheme;
 use rkarm_core::methods::number;
 use rkarm_core::methods::registry;
-use rkarm_core::methods::registry::AnyMethod;
-use rkarm_core::methods::spec::{parse_table, MethodSpec, RawMethod};
+use rkarm_core::methods::registry::BuiltinMethod;
+use rkarm_core::methods::spec::{parse_table, ExactTableau, TableauText};
 use rkarm_core::methods::special::files::{checked_family, parse_limiting, parse_mean, LimitingSpec, MeanSpec};
 use rkarm_core::methods::tableau::Tableau;
 use rkarm_core::BigRational;
@@ -26,32 +26,32 @@ pub struct CoreMethod {
 
 /// The exact data of a method, by family.
 pub enum Family {
-    Tableau(Arc<MethodSpec>),
+    Tableau(Arc<ExactTableau>),
     Mean(Arc<MeanSpec>),
     Limiting(Arc<LimitingSpec>),
 }
 
 impl CoreMethod {
-    fn new(spec: MethodSpec) -> Self {
+    fn new(spec: ExactTableau) -> Self {
         let scheme = Arc::new(Scheme::Tableau(Tableau::from_spec(&spec)));
         CoreMethod { family: Family::Tableau(Arc::new(spec)), scheme }
     }
 
-    fn from_any(m: AnyMethod<'_>) -> Self {
+    fn from_any(m: BuiltinMethod<'_>) -> Self {
         match m {
-            AnyMethod::Tableau(spec) => CoreMethod::new(spec.clone()),
-            AnyMethod::Mean(spec) => CoreMethod {
+            BuiltinMethod::Tableau(spec) => CoreMethod::new(spec.clone()),
+            BuiltinMethod::Mean(spec) => CoreMethod {
                 scheme: Arc::new(Scheme::Mean(spec.scheme.clone())),
                 family: Family::Mean(Arc::new(spec.clone())),
             },
-            AnyMethod::Limiting(spec) => CoreMethod {
+            BuiltinMethod::Limiting(spec) => CoreMethod {
                 scheme: Arc::new(Scheme::Limiting(spec.scheme.clone())),
                 family: Family::Limiting(Arc::new(spec.clone())),
             },
         }
     }
 
-    fn tableau_spec(&self) -> Option<&MethodSpec> {
+    fn tableau_spec(&self) -> Option<&ExactTableau> {
         match &self.family {
             Family::Tableau(s) => Some(s),
             _ => None,
@@ -286,14 +286,14 @@ pub fn method_from_toml(py: Python<'_>, text: &str, origin: &str, strict: bool) 
         match checked_family(&table, origin).map_err(|e| to_py(py, e))? {
             "nonlinear-mean" => {
                 let spec = parse_mean(&table, origin).map_err(|e| to_py(py, e))?;
-                Ok(CoreMethod::from_any(AnyMethod::Mean(&spec)))
+                Ok(CoreMethod::from_any(BuiltinMethod::Mean(&spec)))
             }
             "limiting" => {
                 let spec = parse_limiting(&table, origin).map_err(|e| to_py(py, e))?;
-                Ok(CoreMethod::from_any(AnyMethod::Limiting(&spec)))
+                Ok(CoreMethod::from_any(BuiltinMethod::Limiting(&spec)))
             }
             _ => {
-                let raw = RawMethod::from_table(&table, origin).map_err(|e| to_py(py, e))?;
+                let raw = TableauText::from_table(&table, origin).map_err(|e| to_py(py, e))?;
                 build_interruptible(py, raw, strict)
             }
         }
@@ -301,7 +301,7 @@ pub fn method_from_toml(py: Python<'_>, text: &str, origin: &str, strict: bool) 
 }
 
 /// Build a method without the GIL, polling Ctrl-C once per rooted tree.
-fn build_interruptible(py: Python<'_>, raw: RawMethod, strict: bool) -> PyResult<CoreMethod> {
+fn build_interruptible(py: Python<'_>, raw: TableauText, strict: bool) -> PyResult<CoreMethod> {
     let origin = raw.origin.clone();
     let poll = SignalPoll::new();
     let built = py.detach(|| raw.build_cancellable(strict, &|| poll.stop()));
@@ -334,7 +334,7 @@ pub fn method_from_parts(
             Some(c) => c,
             None => row_sums(&a).map_err(|e| to_py(py, e))?,
         };
-        let raw = RawMethod {
+        let raw = TableauText {
             origin: "<arrays>".to_string(),
             name,
             aliases,

@@ -1,7 +1,7 @@
 //! The built-in methods: every `methods/*.toml` file, embedded at build time.
 
 use crate::error::{CoreError, Result};
-use crate::methods::spec::{parse_table, MethodSpec, RawMethod};
+use crate::methods::spec::{parse_table, ExactTableau, TableauText};
 use crate::methods::special::files::{checked_family, parse_limiting, parse_mean, LimitingSpec, MeanSpec};
 use std::sync::OnceLock;
 
@@ -10,32 +10,32 @@ include!(concat!(env!("OUT_DIR"), "/builtin_methods.rs"));
 /// Every built-in method, by family.
 #[derive(Debug, Default)]
 pub struct Registry {
-    pub tableaux: Vec<MethodSpec>,
+    pub tableaux: Vec<ExactTableau>,
     pub means: Vec<MeanSpec>,
     pub limiting: Vec<LimitingSpec>,
 }
 
 /// A built-in method of any family.
 #[derive(Debug, Clone, Copy)]
-pub enum AnyMethod<'a> {
-    Tableau(&'a MethodSpec),
+pub enum BuiltinMethod<'a> {
+    Tableau(&'a ExactTableau),
     Mean(&'a MeanSpec),
     Limiting(&'a LimitingSpec),
 }
 
-impl AnyMethod<'_> {
+impl BuiltinMethod<'_> {
     pub fn name(&self) -> &str {
         match self {
-            AnyMethod::Tableau(m) => &m.name,
-            AnyMethod::Mean(m) => &m.name,
-            AnyMethod::Limiting(m) => &m.name,
+            BuiltinMethod::Tableau(m) => &m.name,
+            BuiltinMethod::Mean(m) => &m.name,
+            BuiltinMethod::Limiting(m) => &m.name,
         }
     }
     pub fn aliases(&self) -> &[String] {
         match self {
-            AnyMethod::Tableau(m) => &m.aliases,
-            AnyMethod::Mean(m) => &m.aliases,
-            AnyMethod::Limiting(m) => &m.aliases,
+            BuiltinMethod::Tableau(m) => &m.aliases,
+            BuiltinMethod::Mean(m) => &m.aliases,
+            BuiltinMethod::Limiting(m) => &m.aliases,
         }
     }
 }
@@ -49,7 +49,7 @@ fn load_into(reg: &mut Registry, file: &str, text: &str) -> Result<()> {
     match checked_family(&table, &origin)? {
         "nonlinear-mean" => reg.means.push(parse_mean(&table, &origin)?),
         "limiting" => reg.limiting.push(parse_limiting(&table, &origin)?),
-        _ => reg.tableaux.push(RawMethod::from_table(&table, &origin)?.build(true)?),
+        _ => reg.tableaux.push(TableauText::from_table(&table, &origin)?.build(true)?),
     }
     Ok(())
 }
@@ -67,19 +67,19 @@ pub fn registry() -> Result<&'static Registry> {
 }
 
 /// All built-in Butcher tableaux.
-pub fn builtin() -> Result<&'static [MethodSpec]> {
+pub fn builtin() -> Result<&'static [ExactTableau]> {
     Ok(&registry()?.tableaux)
 }
 
 /// Every built-in method of any family, in file order within each family.
-pub fn all() -> Result<Vec<AnyMethod<'static>>> {
+pub fn all() -> Result<Vec<BuiltinMethod<'static>>> {
     let reg = registry()?;
     Ok(reg
         .tableaux
         .iter()
-        .map(AnyMethod::Tableau)
-        .chain(reg.means.iter().map(AnyMethod::Mean))
-        .chain(reg.limiting.iter().map(AnyMethod::Limiting))
+        .map(BuiltinMethod::Tableau)
+        .chain(reg.means.iter().map(BuiltinMethod::Mean))
+        .chain(reg.limiting.iter().map(BuiltinMethod::Limiting))
         .collect())
 }
 
@@ -89,9 +89,9 @@ fn normalise(name: &str) -> String {
 
 /// Look a method up by its name or any alias (case-insensitive; '_', ' ' and
 /// '-' are the same). An unknown name gives the closest matches.
-pub fn find(name: &str) -> Result<&'static MethodSpec> {
+pub fn find(name: &str) -> Result<&'static ExactTableau> {
     match find_any(name)? {
-        AnyMethod::Tableau(m) => Ok(m),
+        BuiltinMethod::Tableau(m) => Ok(m),
         other => Err(CoreError::invalid(
             "method",
             format!("{} is not a Butcher tableau (it is a special method); use it through the drivers", other.name()),
@@ -100,7 +100,7 @@ pub fn find(name: &str) -> Result<&'static MethodSpec> {
 }
 
 /// A built-in method of any family by name or alias.
-pub fn find_any(name: &str) -> Result<AnyMethod<'static>> {
+pub fn find_any(name: &str) -> Result<BuiltinMethod<'static>> {
     let all = all()?;
     let key = normalise(name);
     if let Some(m) = all.iter().find(|m| normalise(m.name()) == key || m.aliases().iter().any(|a| normalise(a) == key))

@@ -11,7 +11,7 @@ use toml::{Table, Value};
 
 /// Coefficients as written (strings) before any checking.
 #[derive(Debug, Clone, Default)]
-pub struct RawMethod {
+pub struct TableauText {
     /// Where the method came from (a file path, `"<arrays>"`, ...), for messages.
     pub origin: String,
     pub name: String,
@@ -25,12 +25,12 @@ pub struct RawMethod {
     pub b: Vec<String>,
     pub c: Vec<String>,
     pub embedded: Vec<(usize, Vec<String>)>,
-    pub dense: Option<RawDense>,
+    pub dense: Option<DenseText>,
 }
 
 /// A continuous extension as written: b_i(theta) = `sum_j P[i][j] theta^(j+1)`.
 #[derive(Debug, Clone, Default)]
-pub struct RawDense {
+pub struct DenseText {
     pub claimed_order: usize,
     pub p: Vec<Vec<String>>,
     pub c_extra: Vec<String>,
@@ -51,7 +51,7 @@ pub struct Embedded {
 #[derive(Debug, Clone)]
 pub struct Dense {
     pub claimed_order: usize,
-    /// The claimed order; `MethodSpec::dense_order` computes it from the
+    /// The claimed order; `ExactTableau::dense_order` computes it from the
     /// continuous order conditions.
     pub order: usize,
     /// Stage rows of P, including extra stages.
@@ -64,7 +64,7 @@ pub struct Dense {
 
 /// A validated explicit Runge-Kutta method.
 #[derive(Debug, Clone)]
-pub struct MethodSpec {
+pub struct ExactTableau {
     pub origin: String,
     pub name: String,
     pub aliases: Vec<String>,
@@ -200,14 +200,14 @@ const KEYS: &[&str] = &[
     "dense",
 ];
 
-impl RawMethod {
+impl TableauText {
     /// Read a method file's text. `origin` names the file in every error.
-    pub fn from_toml_str(text: &str, origin: &str) -> Result<RawMethod> {
-        RawMethod::from_table(&parse_table(text, origin)?, origin)
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<TableauText> {
+        TableauText::from_table(&parse_table(text, origin)?, origin)
     }
 
     /// Read a method file already parsed as TOML (see [`parse_table`]).
-    pub fn from_table(table: &Table, origin: &str) -> Result<RawMethod> {
+    pub fn from_table(table: &Table, origin: &str) -> Result<TableauText> {
         let f = Fields { table, origin, prefix: "" };
         f.no_unknown(KEYS)?;
         let embedded = match table.get("embedded") {
@@ -230,7 +230,7 @@ impl RawMethod {
             Some(Value::Table(t)) => {
                 let g = Fields { table: t, origin, prefix: "dense" };
                 g.no_unknown(&["order", "P", "c_extra", "A_extra", "source"])?;
-                Some(RawDense {
+                Some(DenseText {
                     claimed_order: g.usize("order")?,
                     p: g.matrix("P")?,
                     c_extra: g.opt_strings("c_extra")?.unwrap_or_default(),
@@ -240,7 +240,7 @@ impl RawMethod {
             }
             Some(_) => return Err(CoreError::file(origin, "dense", "expected a table ([dense])")),
         };
-        Ok(RawMethod {
+        Ok(TableauText {
             origin: origin.to_string(),
             name: f.str("name")?,
             aliases: f.opt_strings("aliases")?.unwrap_or_default(),
@@ -259,20 +259,20 @@ impl RawMethod {
 
     /// Check everything and compute the orders. In strict mode an
     /// inconsistency is an error; otherwise it is recorded in `defects`.
-    pub fn build(self, strict: bool) -> Result<MethodSpec> {
+    pub fn build(self, strict: bool) -> Result<ExactTableau> {
         self.build_cancellable(strict, &|| false)
     }
 
-    /// [`RawMethod::build`], asking `cancel` (once per rooted tree) whether to
+    /// [`TableauText::build`], asking `cancel` (once per rooted tree) whether to
     /// stop: the order computation of a high claimed order can take seconds.
     /// A yes gives `CoreError::Interrupted` (its `t` is 0: no time is involved).
-    pub fn build_cancellable(self, strict: bool, cancel: &dyn Fn() -> bool) -> Result<MethodSpec> {
+    pub fn build_cancellable(self, strict: bool, cancel: &dyn Fn() -> bool) -> Result<ExactTableau> {
         Builder { raw: &self, defects: vec![], strict, cancel }.build()
     }
 }
 
 struct Builder<'a> {
-    raw: &'a RawMethod,
+    raw: &'a TableauText,
     defects: Vec<String>,
     strict: bool,
     cancel: &'a dyn Fn() -> bool,
@@ -343,7 +343,7 @@ impl Builder<'_> {
             .collect()
     }
 
-    fn build(mut self) -> Result<MethodSpec> {
+    fn build(mut self) -> Result<ExactTableau> {
         let raw = self.raw;
         let s = raw.stages;
         if s == 0 {
@@ -447,7 +447,7 @@ impl Builder<'_> {
         if checker.cancelled() {
             return Err(interrupted());
         }
-        // the dense output's order is computed on request (`MethodSpec::dense_order`):
+        // the dense output's order is computed on request (`ExactTableau::dense_order`):
         // its conditions cost more than the method's own, and the tests check every file
         if let Some(d) = dense.as_mut() {
             d.order = d.claimed_order;
@@ -456,7 +456,7 @@ impl Builder<'_> {
             && b[s - 1].is_zero()
             && close(&c[s - 1], &BigRational::one())
             && (0..s - 1).all(|j| close(&a[s - 1][j], &b[j]));
-        Ok(MethodSpec {
+        Ok(ExactTableau {
             origin: raw.origin.clone(),
             name: raw.name.trim().to_string(),
             aliases: raw.aliases.clone(),
@@ -480,7 +480,7 @@ impl Builder<'_> {
         })
     }
 
-    fn dense(&mut self, d: &RawDense, b: &[BigRational], c: &[BigRational], _a: &[Vec<BigRational>]) -> Result<Dense> {
+    fn dense(&mut self, d: &DenseText, b: &[BigRational], c: &[BigRational], _a: &[Vec<BigRational>]) -> Result<Dense> {
         let s = b.len();
         let extra = d.c_extra.len();
         if d.a_extra.len() != extra {
@@ -639,7 +639,7 @@ impl Fields<'_> {
     }
 }
 
-impl MethodSpec {
+impl ExactTableau {
     /// The order of the dense output computed from the continuous order
     /// conditions (exactly, within the file's tolerance), or None.
     pub fn dense_order(&self) -> Option<usize> {
@@ -684,7 +684,7 @@ A = [[], ["1/2"], ["0", "1/2"], ["0", "0", "1"]]
 
     #[test]
     fn reads_and_checks_rk4() {
-        let m = RawMethod::from_toml_str(RK4, "rk4.toml").unwrap().build(true).unwrap();
+        let m = TableauText::from_toml_str(RK4, "rk4.toml").unwrap().build(true).unwrap();
         assert_eq!(m.order, 4);
         assert!(!m.fsal);
     }
@@ -692,16 +692,16 @@ A = [[], ["1/2"], ["0", "1/2"], ["0", "0", "1"]]
     #[test]
     fn errors_name_the_file_and_the_key() {
         let bad = RK4.replace("\"1/3\", \"1/6\"]", "\"1/3\", \"x\"]");
-        let e = RawMethod::from_toml_str(&bad, "f.toml").unwrap().build(true).unwrap_err();
+        let e = TableauText::from_toml_str(&bad, "f.toml").unwrap().build(true).unwrap_err();
         assert_eq!(
             e.to_string(),
             "f.toml: key 'b[3]': 'x' is not a number; write an integer (\"3\"), a ratio (\"-35/144\") or a decimal (\"0.25\", \"1.5e-3\")"
         );
-        let e = RawMethod::from_toml_str(&RK4.replace("stages = 4", "stage = 4"), "g.toml").unwrap_err();
+        let e = TableauText::from_toml_str(&RK4.replace("stages = 4", "stage = 4"), "g.toml").unwrap_err();
         assert!(e.to_string().starts_with("g.toml: key 'stage': unknown key"), "{e}");
-        let e = RawMethod::from_toml_str(&RK4.replace("stages = 4\n", ""), "h.toml").unwrap_err();
+        let e = TableauText::from_toml_str(&RK4.replace("stages = 4\n", ""), "h.toml").unwrap_err();
         assert_eq!(e.to_string(), "h.toml: key 'stages': missing (it is required)");
-        let e = RawMethod::from_toml_str(&RK4.replace("[\"0\", \"1/2\"]", "[\"1/2\"]"), "i.toml")
+        let e = TableauText::from_toml_str(&RK4.replace("[\"0\", \"1/2\"]", "[\"1/2\"]"), "i.toml")
             .unwrap()
             .build(true)
             .unwrap_err();
@@ -711,9 +711,9 @@ A = [[], ["1/2"], ["0", "1/2"], ["0", "0", "1"]]
     #[test]
     fn non_strict_loading_records_defects() {
         let bad = RK4.replace("[\"0\", \"0\", \"1\"]", "[\"0\", \"0\", \"2\"]");
-        let m = RawMethod::from_toml_str(&bad, "j.toml").unwrap().build(false).unwrap();
+        let m = TableauText::from_toml_str(&bad, "j.toml").unwrap().build(false).unwrap();
         assert_eq!(m.defects.len(), 1);
         assert!(m.order < 4);
-        assert!(RawMethod::from_toml_str(&bad, "j.toml").unwrap().build(true).is_err());
+        assert!(TableauText::from_toml_str(&bad, "j.toml").unwrap().build(true).is_err());
     }
 }

@@ -1,7 +1,7 @@
 //! The floating-point form of a method that the stepper runs.
 
 use crate::methods::number::{is_decimal, to_f64};
-use crate::methods::spec::MethodSpec;
+use crate::methods::spec::ExactTableau;
 use num_rational::BigRational;
 use num_traits::{One, Zero};
 
@@ -45,7 +45,7 @@ fn value(text: &str, exact: &BigRational) -> f64 {
 }
 
 impl Tableau {
-    pub fn from_spec(m: &MethodSpec) -> Tableau {
+    pub fn from_spec(m: &ExactTableau) -> Tableau {
         let s = m.stages;
         let mut a = vec![0.0; s * s];
         for i in 0..s {

@@ -227,7 +227,7 @@ def simulate_batch(
         ``"arm.masses"``, ...). Every run must keep the number of links and the time span.
         A gain study (``{key: N values}`` with only the law's gains as keys, e.g. ``"controller.kp"``
         and ``"controller.kd"``) skips the scenario per run: the base's core loop is copied in the core
-        with each run's gains, the same runs at about 2 µs each instead of 45.
+        with each run's gains: the same runs, without building a scenario for each.
     method, h, rtol, atol
         Override the scenario's method and step for every run.
     t_eval : array_like, optional

@@ -3,12 +3,12 @@
 //! given times. A pack keeps only those; a run one by one records its whole
 //! trajectory while it runs (the metrics are taken from it, then it is
 //! dropped), so its memory is that of one run. Runs that
-//! can share a pack are stepped together in SIMD lanes ([`super::lanes`]);
+//! can share a pack are stepped together in SIMD lanes ([`super::packs`]);
 //! the others, and any pack that gives up, run one by one.
 
 use super::closed_loop::ClosedLoop;
-use super::lanes::{grid_picks, lane_width, run_pack, PackPlan};
 use super::metrics::{JointMetrics, MetricsAccumulator};
+use super::packs::{grid_picks, lane_width, run_pack, PackPlan};
 use super::simulate::{simulate, Stepping, Trajectory};
 use crate::error::{CoreError, Result};
 use crate::integrate::driver::FixedGrid;

@@ -7,7 +7,7 @@
 //!
 //! The arm is any [`ArmModel`] (the planar chain by default). The arithmetic
 //! of one evaluation lives in `LoopCore`, generic over [`Real`]:
-//! [`Lanes<1>`] here, `Lanes<N>` for a pack of N runs in [`super::lanes`],
+//! [`Lanes<1>`] here, `Lanes<N>` for a pack of N runs in [`super::packs`],
 //! so that a pack's lanes compute what the runs compute alone, fused
 //! multiply-adds included (each hot method has a twin compiled for AVX2 and
 //! FMA, used where the processor has them: [`has_fma`]). The model's

@@ -8,13 +8,13 @@
 //! `[x, theta, theta']`; [`simulate`](mod@simulate) whole runs, continuous or
 //! sampled-and-held, with the torques recorded; [`metrics`] per-joint
 //! step-response figures; [`batch`] many runs in parallel (rayon), packs of
-//! them in SIMD lanes by [`lanes`].
+//! them in SIMD lanes by [`packs`].
 
 pub mod batch;
 pub mod closed_loop;
-pub mod lanes;
 pub mod law;
 pub mod metrics;
+pub mod packs;
 pub mod reference;
 pub mod simulate;
 

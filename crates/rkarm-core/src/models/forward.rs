@@ -43,9 +43,8 @@ pub enum Algorithm {
     /// [`Algorithm::ArticulatedBody`].
     #[default]
     Auto,
-    /// O(n) articulated-body recursion (in release builds it was faster than
-    /// [`Algorithm::MassMatrix`] at every n measured, 1 to 1000; see the
-    /// `#[ignore]`d timing test of this module).
+    /// O(n) articulated-body recursion (the `#[ignore]`d timing test of this
+    /// module compares it with [`Algorithm::MassMatrix`] from n = 1 to 1000).
     ArticulatedBody,
     /// Form M (O(n^2)) and solve M theta'' = tau - c - G by Cholesky (O(n^3)).
     MassMatrix,

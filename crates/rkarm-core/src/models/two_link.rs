@@ -21,10 +21,9 @@
 //! Per evaluation this is about 30 operations and one division, against
 //! about 100 and one division for the Newton-Euler and articulated-body
 //! recursions together; the closed loop of a computed-torque law runs both
-//! (`cargo run --release -p rkarm-core --example batch_timing`: 48 ns per
-//! run and step with the recursions, 34 ns with these forms, on the
-//! development machine). The tests check both forms against the recursions
-//! and against M, c and G assembled from their formulas.
+//! (`cargo run --release -p rkarm-core --example batch_timing` times it).
+//! The tests check both forms against the recursions and against M, c and G
+//! assembled from their formulas.
 
 use super::chain::PlanarChain;
 use super::Real;

@@ -201,7 +201,7 @@ fn every_law_on_another_arm_is_its_one_link_runs() {
 /// equals its runs one by one, bit for bit.
 #[test]
 fn packs_of_another_arm_equal_their_runs() {
-    let width = lanes::lane_width();
+    let width = packs::lane_width();
     if width == 0 {
         eprintln!("no SIMD pack kernel on this processor: packs are not used, nothing to compare");
         return;
@@ -209,7 +209,7 @@ fn packs_of_another_arm_equal_their_runs() {
     let stepping = Stepping::Fixed { h: 0.01 };
     let opts = BatchOptions { span: (0.0, 1.0), stepping: &stepping, t_eval: None, threads: 1 };
     let scheme = rk4();
-    let plan = lanes::PackPlan::new(&scheme, &opts).unwrap();
+    let plan = packs::PackPlan::new(&scheme, &opts).unwrap();
     for kind in 0..5 {
         let loops: Vec<ClosedLoop<Pendula>> = (0..width)
             .map(|r| {
@@ -221,7 +221,7 @@ fn packs_of_another_arm_equal_their_runs() {
             .collect();
         let u0s = vec![u0(&[0, 1, 2]); width];
         let abort = AtomicBool::new(false);
-        let packed = lanes::run_pack_at(width, &plan, &loops, &u0s, &abort);
+        let packed = packs::run_pack_at(width, &plan, &loops, &u0s, &abort);
         let packed = packed.unwrap_or_else(|| panic!("law {kind}: no pack"));
         let batch = simulate_batch(&rk4(), &loops, &u0s, &opts, &abort, &AtomicUsize::new(0)).unwrap();
         for (r, sys) in loops.iter().enumerate() {

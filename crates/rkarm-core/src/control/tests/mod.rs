@@ -234,7 +234,7 @@ fn a_batch_equals_its_runs_one_by_one() {
 /// the single-run path.
 #[test]
 fn packs_equal_their_runs_one_by_one_for_every_law() {
-    let width = lanes::lane_width();
+    let width = packs::lane_width();
     if width == 0 {
         eprintln!("no SIMD pack kernel on this processor: packs are not used, nothing to compare");
         return;
@@ -279,12 +279,12 @@ fn packs_equal_their_runs(links: usize, runs: usize) {
             let ts = [0.0, 0.5, 0.5, 1.5];
             let opts = BatchOptions { span: (0.0, 1.5), stepping: &stepping, t_eval: Some(&ts), threads: 1 };
             let abort = AtomicBool::new(false);
-            let plan = lanes::PackPlan::new(&scheme, &opts).expect("a fixed-step tableau packs");
+            let plan = packs::PackPlan::new(&scheme, &opts).expect("a fixed-step tableau packs");
             let mut results = vec![simulate_batch(&scheme, &loops, &u0s, &opts, &abort, &AtomicUsize::new(0)).unwrap()];
             // every pack width this processor has (AVX-512's and AVX2's kernels on an AVX-512 machine)
-            for w in [lanes::AVX512_PACK, lanes::AVX2_PACK].into_iter().filter(|&w| lanes::supported(w)) {
+            for w in [packs::AVX512_PACK, packs::AVX2_PACK].into_iter().filter(|&w| packs::supported(w)) {
                 let runs = runs.min(w);
-                let packed = lanes::run_pack_at(w, &plan, &loops[..runs], &u0s[..runs], &abort);
+                let packed = packs::run_pack_at(w, &plan, &loops[..runs], &u0s[..runs], &abort);
                 if !(kind == 0 && limited) {
                     // (the paper's PID with limits on some runs only mixes the fast path with the general one)
                     let what = format!("{links} links, law {kind}, limited {limited}: no pack of {w}");
@@ -322,7 +322,7 @@ fn packs_equal_their_runs(links: usize, runs: usize) {
 #[test]
 fn a_pack_with_a_diverging_run_falls_back_to_one_by_one() {
     use std::sync::atomic::{AtomicBool, AtomicUsize};
-    let runs = lanes::lane_width();
+    let runs = packs::lane_width();
     if runs == 0 {
         eprintln!("no SIMD pack kernel on this processor: packs are not used, nothing to compare");
         return;
@@ -339,8 +339,8 @@ fn a_pack_with_a_diverging_run_falls_back_to_one_by_one() {
     let opts = BatchOptions { span: (0.0, 30.0), stepping: &stepping, t_eval: None, threads: 1 };
     let abort = AtomicBool::new(false);
     let scheme = rk4();
-    let plan = lanes::PackPlan::new(&scheme, &opts).unwrap();
-    assert!(lanes::run_pack(&plan, &loops, &u0s, &abort).is_none());
+    let plan = packs::PackPlan::new(&scheme, &opts).unwrap();
+    assert!(packs::run_pack(&plan, &loops, &u0s, &abort).is_none());
     let batch = simulate_batch(&rk4(), &loops, &u0s, &opts, &abort, &AtomicUsize::new(0)).unwrap();
     assert_eq!(batch[1].status, Status::Failed);
     assert!(batch[1].message.contains("diverged"), "{}", batch[1].message);

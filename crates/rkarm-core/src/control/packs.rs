@@ -35,15 +35,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Runs per pack with AVX-512 and with AVX2: three vectors per number, so
 /// that independent instructions hide each other's latency (the dynamics
-/// are chains of dependent operations). The widths were chosen by editing
-/// these constants and timing
-/// `cargo run --release -p rkarm-core --example batch_timing 480` (2-link
-/// computed torque, then through the O(n) recursions): with AVX-512, 24 was
-/// the fastest of 8, 16, 24, 32, 40 and 48; with AVX-512 disabled in
-/// `lane_width`, 12 was as fast as 16 and faster than 8. Re-timed with the
-/// two-link closed form (`batch_timing 960`, ns per run and step): 8: 47,
-/// 16: 36-39, 24: 36, 32: 36-37, so 24 stayed (docs/sweeps.md gives the
-/// batch's figures).
+/// are chains of dependent operations). Chosen by timing the candidate
+/// widths with `cargo run --release -p rkarm-core --example batch_timing`
+/// (docs/sweeps.md gives the batch's figures).
 pub(crate) const AVX512_PACK: usize = 24;
 pub(crate) const AVX2_PACK: usize = 12;
 
@@ -160,10 +154,9 @@ pub(crate) fn run_pack_at<M: ArmModel>(
 
 /// The kernels, one per instruction set and number of links: fixed at compile
 /// time for the papers' two-link arm, so that the per-joint loops unroll and
-/// lose their bounds checks (2-link computed torque: about 5 % faster per
-/// step, 33.0 against 31.3 ns), a run-time count otherwise. (Each fixed
-/// count is another copy of the kernel to compile, about a minute of the
-/// release build.)
+/// lose their bounds checks, a run-time count otherwise. (Each fixed count
+/// is another copy of the kernel to compile, which the release build pays
+/// for: hence only the papers' arm.)
 ///
 /// # Safety
 /// The processor must run packs of `width` ([`supported`]).

@@ -260,6 +260,16 @@ def test_the_core_reports_progress_in_time_and_a_raising_callback_stops_the_run(
     with pytest.raises(ValueError, match="stop at"):
         loop.simulate(rk4, 0.0, 20.0, u0, 1e-4, None, None, 1 << 30, refuse)
 
+    def ctrl_c(t: float) -> None:
+        if t > 0:
+            raise KeyboardInterrupt
+
+    # Ctrl-C arriving while the bar is drawn: an interrupt, with the run so far kept
+    with pytest.raises(Interrupted) as info:
+        loop.simulate(rk4, 0.0, 20.0, u0, 1e-4, None, None, 1 << 30, ctrl_c)
+    part = info.value.partial
+    assert isinstance(part, dict) and 0 < part["t"][-1] < 20.0 and part["t"].size > 1000
+
 
 def test_rkarm_run_writes_what_was_computed_on_ctrl_c(tmp_path) -> None:
     from rkarm.runner import run_scenario

@@ -177,9 +177,13 @@ impl CoreClosedLoop {
                     )
                 })
                 .map_err(|e| to_py(py, e))?;
-            if let Some(e) = report.and_then(|r| r.error) {
-                return Err(e);
-            }
+            // Ctrl-C while the callback ran reaches us as its exception: an interrupt like any other
+            // (the partial run is kept); any other exception of the callback is raised as it is
+            let interrupt = match report.and_then(|r| r.error) {
+                Some(e) if e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) => Some(e),
+                Some(e) => return Err(e),
+                None => interrupt,
+            };
             let interrupt = interrupt.or_else(|| late_signal(py));
             let d = trajectory_dict(py, &traj)?;
             if traj.status == Some(Status::Interrupted) || interrupt.is_some() {

@@ -28,6 +28,7 @@ use super::metrics::MetricsAccumulator;
 use super::reference::Reference;
 use super::simulate::{Stepping, RUN_FINISHED};
 use crate::integrate::driver::{interrupted_message, validate, FixedGrid, Output, Status, SAME_POINT};
+use crate::integrate::steppers::sums::combine;
 use crate::integrate::steppers::Scheme;
 use crate::methods::tableau::Tableau;
 use crate::models::{ArmModel, Lanes, Real};
@@ -478,26 +479,4 @@ fn all_within<const N: usize>(v: &[Lanes<N>], bound: f64) -> bool {
         }
     }
     ok
-}
-
-/// out = y + sum_j (h w_j) k_j over the w_j != 0, in order
-/// ([`crate::stepper::linear_combination`], lane by lane).
-#[inline(always)]
-fn combine<const N: usize>(out: &mut [Lanes<N>], y: &[Lanes<N>], h: f64, w: &[f64], k: &[Lanes<N>]) {
-    let dim = y.len();
-    let mut terms =
-        w.iter().enumerate().filter(|(_, &wj)| wj != 0.0).map(|(j, &wj)| (&k[j * dim..(j + 1) * dim], h * wj));
-    let Some((k_first, hw)) = terms.next() else {
-        out.copy_from_slice(y);
-        return;
-    };
-    // the first term writes y + hw k_j (no copy of y first): the same additions
-    for ((o, yi), kji) in out.iter_mut().zip(y).zip(k_first) {
-        *o = *yi + *kji * hw;
-    }
-    for (kj, hw) in terms {
-        for (o, kji) in out.iter_mut().zip(kj) {
-            *o += *kji * hw;
-        }
-    }
 }

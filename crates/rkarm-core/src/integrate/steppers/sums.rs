@@ -1,5 +1,7 @@
 //! The sums y + h sum_j w_j k_j of every stepper, written once.
 
+use std::ops::{Add, AddAssign, Mul};
+
 /// out = base + sum_j (h w_j) k_j over the stages j with w_j != 0 (base zero
 /// when None), k stage-major with out.len() values per stage.
 ///
@@ -20,14 +22,44 @@ pub(crate) fn linear_combination(out: &mut [f64], base: Option<&[f64]>, h: f64, 
         9 => fixed_combination::<9>(out, base, h, w, k),
         12 => fixed_combination::<12>(out, base, h, w, k),
         18 => fixed_combination::<18>(out, base, h, w, k),
-        n => {
-            match base {
-                Some(b) => out.copy_from_slice(b),
-                None => out.fill(0.0),
+        _ => match base {
+            Some(b) => combine(out, b, h, w, k),
+            None => {
+                out.fill(0.0);
+                for (j, &wj) in w.iter().enumerate() {
+                    add_scaled(out, h, wj, &k[j * out.len()..(j + 1) * out.len()]);
+                }
             }
-            for (j, &wj) in w.iter().enumerate() {
-                add_scaled(out, h, wj, &k[j * n..(j + 1) * n]);
-            }
+        },
+    }
+}
+
+/// out = y + sum_j (h w_j) k_j over the w_j != 0, in order, for any number
+/// type that adds and scales element-wise: `f64`, or a pack of runs in SIMD
+/// lanes (`models::Lanes`), whose lanes then compute the f64 sums' bits.
+/// The first term writes y + (h w_j) k_j directly (no copy of y first): the
+/// same additions.
+#[inline(always)]
+pub(crate) fn combine<T: Copy + Add<Output = T> + AddAssign + Mul<f64, Output = T>>(
+    out: &mut [T],
+    y: &[T],
+    h: f64,
+    w: &[f64],
+    k: &[T],
+) {
+    let dim = y.len();
+    let mut terms =
+        w.iter().enumerate().filter(|(_, &wj)| wj != 0.0).map(|(j, &wj)| (&k[j * dim..(j + 1) * dim], h * wj));
+    let Some((k_first, hw)) = terms.next() else {
+        out.copy_from_slice(y);
+        return;
+    };
+    for ((o, yi), kji) in out.iter_mut().zip(y).zip(k_first) {
+        *o = *yi + *kji * hw;
+    }
+    for (kj, hw) in terms {
+        for (o, kji) in out.iter_mut().zip(kj) {
+            *o += *kji * hw;
         }
     }
 }

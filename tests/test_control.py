@@ -250,9 +250,9 @@ def test_the_core_reports_progress_in_time_and_a_raising_callback_stops_the_run(
     seen: list[float] = []
     rk4 = rkarm.method("RK4")._core
     raw = loop.simulate(rk4, 0.0, 20.0, u0, 1e-4, None, np.array([0.0, 20.0]), 1 << 30, seen.append)
-    assert raw["status"] == 0 and seen  # the first poll reports at once
+    assert raw.status == 0 and seen  # the first poll reports at once
     assert all(0.0 <= t <= 20.0 for t in seen)
-    assert np.isclose(raw["t_stop"], 20.0)
+    assert np.isclose(raw.t_stop, 20.0)
 
     def refuse(t: float) -> None:
         raise ValueError(f"stop at {t}")
@@ -268,7 +268,7 @@ def test_the_core_reports_progress_in_time_and_a_raising_callback_stops_the_run(
     with pytest.raises(Interrupted) as info:
         loop.simulate(rk4, 0.0, 20.0, u0, 1e-4, None, None, 1 << 30, ctrl_c)
     part = info.value.partial
-    assert isinstance(part, dict) and 0 < part["t"][-1] < 20.0 and part["t"].size > 1000
+    assert isinstance(part, rkarm._core.CoreTrajectory) and 0 < part.t[-1] < 20.0 and part.t.size > 1000
 
 
 def test_rkarm_run_writes_what_was_computed_on_ctrl_c(tmp_path) -> None:

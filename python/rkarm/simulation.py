@@ -357,7 +357,7 @@ def simulate(
             raw = loop.simulate(m._core, t0, t1, u0, h, adaptive, te, limit)
     except Interrupted as exc:
         partial = exc.partial
-        if isinstance(partial, dict):
+        if isinstance(partial, _core.CoreTrajectory):
             partial = _trajectory(partial, chain, controller, m, h, rt, name, warn=False)
         raise Interrupted(str(exc), partial) from None
     try:
@@ -378,7 +378,7 @@ def _run_with_progress(
     adaptive: tuple[Any, ...] | None,
     t_eval: Array | None,
     limit: int,
-) -> dict[str, Any]:
+) -> _core.CoreTrajectory:
     """The whole run with a progress bar: the core reports the time it has reached about every
     0.1 s, so the result is the run without the bar, step for step."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
@@ -395,12 +395,12 @@ def _run_with_progress(
             bar.update(task, completed=reached[0] - t0, t=reached[0])
 
         raw = loop.simulate(m._core, t0, t1, u0, h, adaptive, t_eval, limit, advance)
-        bar.update(task, completed=float(raw["t_stop"]) - t0, t=float(raw["t_stop"]))
+        bar.update(task, completed=raw.t_stop - t0, t=raw.t_stop)
     return raw
 
 
 def _trajectory(
-    raw: dict[str, Any],
+    raw: _core.CoreTrajectory,
     chain: PlanarChain,
     controller: Controller,
     m: Method,
@@ -410,29 +410,28 @@ def _trajectory(
     warn: bool = True,
 ) -> Trajectory:
     n = chain.n
-    u = raw["u"]
-    t = np.asarray(raw["t"], dtype=np.float64)
+    u = raw.u
     tr = Trajectory(
         chain=chain,
         controller=controller,
         method=m.name,
-        t=t,
+        t=raw.t,
         integral=u[:n].T.copy(),
         theta=u[n : 2 * n].T.copy(),
         dtheta=u[2 * n :].T.copy(),
-        ddtheta=raw["ddtheta"].T.copy(),
-        reference=raw["reference"].T.copy(),
-        tau=raw["tau"].T.copy(),
-        tau_hat=raw["tau_hat"].T.copy() if controller.law == "paper-pid" else None,
-        status=int(raw["status"]),
-        message=str(raw["message"]),
-        nfev=int(raw["nfev"]),
-        nsteps=int(raw["nsteps"]),
-        samples=int(raw["samples"]),
+        ddtheta=raw.ddtheta.T.copy(),
+        reference=raw.reference.T.copy(),
+        tau=raw.tau.T.copy(),
+        tau_hat=raw.tau_hat.T.copy() if controller.law == "paper-pid" else None,
+        status=raw.status,
+        message=raw.message,
+        nfev=raw.nfev,
+        nsteps=raw.nsteps,
+        samples=raw.samples,
         h=h,
         rtol=rtol,
         name=name,
-        extra={"naccept": int(raw["naccept"]), "nreject": int(raw["nreject"]), "t_stop": float(raw["t_stop"])},
+        extra={"naccept": raw.naccept, "nreject": raw.nreject, "t_stop": raw.t_stop},
     )
     if tr.status < 0 and warn:
         kept = f"the trajectory up to t = {tr.extra['t_stop']:g} is kept"

@@ -7,7 +7,7 @@ use crate::methods::CoreMethod;
 use crate::models::CorePlanarChain;
 use crate::solve::{controller_from, late_signal, poll_signals, states};
 use crate::systems::{Builtin, CoreSystem};
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rkarm_core::control::law::GainRule;
@@ -129,9 +129,9 @@ impl CoreClosedLoop {
         CoreSystem { inner: Builtin::ClosedLoop(Box::new(self.inner.clone())) }
     }
 
-    /// A whole run: fixed steps `h`, or `adaptive`. Returns a dict of arrays
-    /// (u: 3n x m; tau, tau_hat, ddtheta: n x m) and the counts; raises
-    /// `rkarm.errors.Interrupted` with the partial dict on Ctrl-C.
+    /// A whole run: fixed steps `h`, or `adaptive`. Returns a
+    /// [`CoreTrajectory`]; raises `rkarm.errors.Interrupted` with the partial
+    /// one on Ctrl-C.
     /// `progress(t)`, if given, is called with the time reached about every
     /// 0.1 s while the run goes on (the records' pass after the integration
     /// reports its times again); an exception it raises stops the run.
@@ -151,7 +151,7 @@ impl CoreClosedLoop {
         t_eval: Option<PyReadonlyArray1<'py, f64>>,
         max_output_bytes: u64,
         progress: Option<Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyDict>> {
+    ) -> PyResult<Bound<'py, CoreTrajectory>> {
         guarded(py, || {
             let stepping = stepping_from(py, h, adaptive)?;
             let u0 = u0.as_array().to_vec();
@@ -185,7 +185,7 @@ impl CoreClosedLoop {
                 None => interrupt,
             };
             let interrupt = interrupt.or_else(|| late_signal(py));
-            let d = trajectory_dict(py, &traj)?;
+            let d = Bound::new(py, CoreTrajectory::new(py, &traj))?;
             if traj.status == Some(Status::Interrupted) || interrupt.is_some() {
                 let message =
                     format!("interrupted at t = {}; the trajectory so far is in the exception's .partial", traj.t_stop);
@@ -227,25 +227,52 @@ impl Reporter {
     }
 }
 
-fn trajectory_dict<'py>(py: Python<'py>, traj: &Trajectory) -> PyResult<Bound<'py, PyDict>> {
-    let n = traj.n;
-    let d = PyDict::new(py);
-    d.set_item("t", PyArray1::from_slice(py, &traj.t))?;
-    d.set_item("u", states(py, 3 * n, &traj.u))?;
-    d.set_item("tau", states(py, n, &traj.tau))?;
-    d.set_item("tau_hat", states(py, n, &traj.tau_hat))?;
-    d.set_item("ddtheta", states(py, n, &traj.ddtheta))?;
-    d.set_item("reference", states(py, n, &traj.reference))?;
-    d.set_item("nfev", traj.nfev)?;
-    d.set_item("nsteps", traj.nsteps)?;
-    d.set_item("naccept", traj.naccept)?;
-    d.set_item("nreject", traj.nreject)?;
-    d.set_item("samples", traj.samples)?;
-    d.set_item("status", traj.status.map_or(0, |s| s as i32))?;
-    d.set_item("message", &traj.message)?;
-    d.set_item("t_stop", traj.t_stop)?;
-    d.set_item("u_end", PyArray1::from_slice(py, &traj.u_end))?;
-    Ok(d)
+/// A closed-loop run as the core computed it, records time-major in the
+/// core and (component, time) here, SciPy's layout: `u` (3n, m), `tau`,
+/// `tau_hat`, `ddtheta`, `reference` (n, m), `t` (m,), the state where the
+/// run ended `u_end` (3n,), the counts, `status` (0 finished, -1 failed,
+/// -2 interrupted), `message` and `t_stop`. Python face:
+/// `rkarm.Trajectory`.
+#[pyclass(frozen, get_all, module = "rkarm._core")]
+pub struct CoreTrajectory {
+    t: Py<PyArray1<f64>>,
+    u: Py<PyArray2<f64>>,
+    tau: Py<PyArray2<f64>>,
+    tau_hat: Py<PyArray2<f64>>,
+    ddtheta: Py<PyArray2<f64>>,
+    reference: Py<PyArray2<f64>>,
+    u_end: Py<PyArray1<f64>>,
+    nfev: u64,
+    nsteps: u64,
+    naccept: u64,
+    nreject: u64,
+    samples: u64,
+    status: i32,
+    message: String,
+    t_stop: f64,
+}
+
+impl CoreTrajectory {
+    fn new(py: Python<'_>, traj: &Trajectory) -> CoreTrajectory {
+        let n = traj.n;
+        CoreTrajectory {
+            t: PyArray1::from_slice(py, &traj.t).unbind(),
+            u: states(py, 3 * n, &traj.u).unbind(),
+            tau: states(py, n, &traj.tau).unbind(),
+            tau_hat: states(py, n, &traj.tau_hat).unbind(),
+            ddtheta: states(py, n, &traj.ddtheta).unbind(),
+            reference: states(py, n, &traj.reference).unbind(),
+            u_end: PyArray1::from_slice(py, &traj.u_end).unbind(),
+            nfev: traj.nfev,
+            nsteps: traj.nsteps,
+            naccept: traj.naccept,
+            nreject: traj.nreject,
+            samples: traj.samples,
+            status: traj.status.map_or(0, |s| s as i32),
+            message: traj.message.clone(),
+            t_stop: traj.t_stop,
+        }
+    }
 }
 
 /// Per-joint metrics of a record: `t` (m,), `theta` and `tau` (m, n), `target` (n,).

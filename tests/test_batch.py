@@ -133,3 +133,26 @@ def test_ctrl_c_stops_a_batch_and_keeps_what_finished() -> None:
     part = info.value.partial
     assert isinstance(part, rkarm.BatchResult)
     assert np.any(part.status == -2) and part.n_runs == 20 * len(GAINS)
+
+
+def test_ctrl_c_while_the_progress_callback_runs_keeps_what_finished() -> None:
+    # the batch's poll calls the callback with the runs done; Ctrl-C landing inside it stops the batch
+    # as any Ctrl-C does (an Interrupted with the finished runs), and another exception is raised as it is
+    arm = rkarm.models.PlanarChain(masses=[1.0, 1.0, 1.0], lengths=[1.0, 1.0, 1.0])
+    loops = [rkarm.control.PDGravity([0.1, 0.2, 0.3], kp=[40.0] * 3, kd=[10.0] * 3)._core_loop(arm)] * 40
+    u0 = np.zeros((40, 9))
+    rk4 = rkarm.method("RK4")._core
+
+    def ctrl_c(done: int) -> None:
+        raise KeyboardInterrupt
+
+    with pytest.raises(Interrupted) as info:
+        rkarm._core.simulate_batch(rk4, loops, 0.0, 30.0, u0, 1e-4, threads=1, progress=ctrl_c)
+    part = info.value.partial
+    assert isinstance(part, rkarm._core.CoreBatch) and np.any(part.status == -2)
+
+    def broken(done: int) -> None:
+        raise ValueError("a broken progress bar")
+
+    with pytest.raises(ValueError, match="broken progress bar"):
+        rkarm._core.simulate_batch(rk4, loops, 0.0, 30.0, u0, 1e-4, threads=1, progress=broken)

@@ -18,6 +18,7 @@ __all__ = [
     "DEFAULT_MAX_OUTPUT_BYTES",
     "MAX_DIGITS",
     "STEP_SIZE_CONTROLLERS",
+    "CoreBatch",
     "CoreClosedLoop",
     "CoreMethod",
     "CorePlanarChain",
@@ -361,5 +362,30 @@ def simulate_batch(
     adaptive: tuple[Any, ...] | None = None,
     t_eval: NDArray[np.float64] | None = None,
     threads: int = 0,
-    progress: Any = None,
-) -> dict[str, Any]: ...
+    progress: Callable[[int], object] | None = None,
+) -> CoreBatch: ...
+
+@final
+class CoreBatch:
+    """The runs of a batch as the core computed them, one row per run."""
+
+    @property
+    def metrics(self) -> dict[str, NDArray[np.float64]]: ...
+    @property
+    def u_end(self) -> NDArray[np.float64]: ...
+    @property
+    def status(self) -> NDArray[np.int32]: ...
+    @property
+    def message(self) -> list[str]: ...
+    @property
+    def t_stop(self) -> NDArray[np.float64]: ...
+    @property
+    def nsteps(self) -> NDArray[np.uint64]: ...
+    @property
+    def nfev(self) -> NDArray[np.uint64]: ...
+    @property
+    def t(self) -> NDArray[np.float64] | None: ...
+    @property
+    def u(self) -> NDArray[np.float64] | None: ...
+    @property
+    def tau(self) -> NDArray[np.float64] | None: ...

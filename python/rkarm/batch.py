@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -262,7 +262,7 @@ def simulate_batch(
             len(runs), lambda cb: _core.simulate_batch(m._core, loops, t0, t1, u0, step, adaptive, te, n_threads, cb)
         )
     except Interrupted as exc:
-        partial = _result(exc.partial, n, runs) if isinstance(exc.partial, dict) else None
+        partial = _result(exc.partial, n, runs) if isinstance(exc.partial, _core.CoreBatch) else None
         raise Interrupted(str(exc), partial) from None
     return _result(raw, n, runs)
 
@@ -315,12 +315,14 @@ def _gain_table(values: list[Any], n: int) -> NDArray[np.float64] | None:
     return a if np.isfinite(a).all() else None
 
 
-def _plain_call(total: int, run: Any) -> dict[str, Any]:
-    out: dict[str, Any] = run(None)
-    return out
+_Batch = Callable[[Callable[[int], object] | None], _core.CoreBatch]
 
 
-def _with_progress(total: int, run: Any) -> dict[str, Any]:
+def _plain_call(total: int, run: _Batch) -> _core.CoreBatch:
+    return run(None)
+
+
+def _with_progress(total: int, run: _Batch) -> _core.CoreBatch:
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     rate = TextColumn("{task.fields[rate]}")
@@ -333,24 +335,22 @@ def _with_progress(total: int, run: Any) -> dict[str, Any]:
 
     with Progress(*columns) as bar:
         task = bar.add_task("batch", total=total, rate="")
-        out: dict[str, Any] = run(update)
+        out = run(update)
         update(total)
     return out
 
 
-def _result(raw: dict[str, Any], n: int, runs: list[dict[str, Any]]) -> BatchResult:
+def _result(raw: _core.CoreBatch, n: int, runs: list[dict[str, Any]]) -> BatchResult:
     res = BatchResult(
         n=n,
         overrides=runs,
-        metrics={k: np.asarray(v) for k, v in raw["metrics"].items()},
-        final_state=np.asarray(raw["u_end"]),
-        status=np.asarray(raw["status"], dtype=np.int32),
-        message=list(raw["message"]),
-        t_stop=np.asarray(raw["t_stop"]),
-        nsteps=np.asarray(raw["nsteps"], dtype=np.uint64),
+        metrics=dict(raw.metrics),
+        final_state=raw.u_end,
+        status=raw.status,
+        message=list(raw.message),
+        t_stop=raw.t_stop,
+        nsteps=raw.nsteps,
     )
-    if "t" in raw:
-        res.t = np.asarray(raw["t"])
-        res.states = np.asarray(raw["u"])
-        res.tau = np.asarray(raw["tau"])
+    if raw.t is not None:
+        res.t, res.states, res.tau = raw.t, raw.u, raw.tau
     return res

@@ -317,7 +317,7 @@ pub fn control_metrics<'py>(
 /// Runs many closed loops in parallel with the GIL released: `loops` (N),
 /// `u0` (N, 3n), fixed `h` or `adaptive`, records at `t_eval` on request,
 /// `threads` (0: all cores). The calling thread polls Ctrl-C and calls
-/// `progress(done)` about every 0.1 s. Returns a dict of arrays.
+/// `progress(done)` about every 0.1 s. Returns a [`CoreBatch`].
 #[pyfunction]
 #[pyo3(signature = (method, loops, t0, t1, u0, h = None, adaptive = None, t_eval = None, threads = 0,
                     progress = None))]
@@ -334,7 +334,7 @@ pub fn simulate_batch<'py>(
     t_eval: Option<PyReadonlyArray1<'py, f64>>,
     threads: usize,
     progress: Option<Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<Bound<'py, CoreBatch>> {
     guarded(py, || {
         let stepping = stepping_from(py, h, adaptive)?;
         let systems: Vec<ClosedLoop> = loops.iter().map(|l| l.inner.clone()).collect();
@@ -379,9 +379,16 @@ pub fn simulate_batch<'py>(
                                 abort.store(true, Ordering::Relaxed);
                             }
                         }
-                        if let (Some(cb), None) = (&progress, &callback_error) {
+                        if let (Some(cb), None, None) = (&progress, &callback_error, &interrupt) {
                             if let Err(e) = cb.bind(py).call1((done.load(Ordering::Relaxed),)) {
-                                callback_error = Some(e);
+                                // Ctrl-C while the callback ran is an interrupt like any other (the
+                                // finished runs are kept); another exception stops the batch and is raised
+                                if e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
+                                    interrupt = Some(e);
+                                } else {
+                                    callback_error = Some(e);
+                                }
+                                abort.store(true, Ordering::Relaxed);
                             }
                         }
                     });
@@ -393,7 +400,7 @@ pub fn simulate_batch<'py>(
         if let Some(e) = callback_error {
             return Err(e);
         }
-        let d = batch_dict(py, &runs, n, ts.as_deref())?;
+        let d = Bound::new(py, CoreBatch::new(py, &runs, n, ts.as_deref())?)?;
         if interrupt.is_some() {
             let finished = runs.iter().filter(|r| r.status != Status::Interrupted).count();
             let message =
@@ -426,48 +433,73 @@ fn stepping_from(py: Python<'_>, h: Option<f64>, adaptive: Option<AdaptiveSpec>)
     }
 }
 
-fn batch_dict<'py>(py: Python<'py>, runs: &[BatchRun], n: usize, ts: Option<&[f64]>) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    let count = runs.len();
-    let nan_metrics = vec![rkarm_core::control::metrics::JointMetrics::NAN; n];
-    let metric = |f: &dyn Fn(&rkarm_core::control::metrics::JointMetrics) -> f64| -> Vec<f64> {
-        runs.iter()
-            .flat_map(|r| {
-                if r.metrics.len() == n { &r.metrics } else { &nan_metrics }.iter().map(f).collect::<Vec<_>>()
-            })
-            .collect()
-    };
-    let m = PyDict::new(py);
-    let matrix = |v: Vec<f64>, cols: usize| -> PyResult<Bound<'py, PyAny>> {
-        PyArray1::from_vec(py, v).reshape([count, cols]).map(Bound::into_any)
-    };
-    m.set_item("rise_time", matrix(metric(&|j| j.rise_time), n)?)?;
-    m.set_item("settling_time", matrix(metric(&|j| j.settling_time), n)?)?;
-    m.set_item("overshoot_percent", matrix(metric(&|j| j.overshoot_percent), n)?)?;
-    m.set_item("steady_state_error", matrix(metric(&|j| j.steady_state_error), n)?)?;
-    m.set_item("peak_torque", matrix(metric(&|j| j.peak_torque), n)?)?;
-    m.set_item("iae", matrix(metric(&|j| j.iae), n)?)?;
-    d.set_item("metrics", m)?;
-    d.set_item("u_end", matrix(runs.iter().flat_map(|r| r.u_end.iter().copied()).collect(), 3 * n)?)?;
-    d.set_item("status", PyArray1::from_vec(py, runs.iter().map(|r| r.status as i32).collect()))?;
-    d.set_item("message", runs.iter().map(|r| r.message.clone()).collect::<Vec<_>>())?;
-    d.set_item("t_stop", PyArray1::from_vec(py, runs.iter().map(|r| r.t_stop).collect()))?;
-    d.set_item("nsteps", PyArray1::from_vec(py, runs.iter().map(|r| r.nsteps).collect()))?;
-    d.set_item("nfev", PyArray1::from_vec(py, runs.iter().map(|r| r.nfev).collect()))?;
-    if let Some(ts) = ts {
-        let m_t = ts.len();
-        // runs that stopped early have fewer records: pad with NaN
-        let mut u = vec![f64::NAN; count * m_t * 3 * n];
-        let mut tau = vec![f64::NAN; count * m_t * n];
-        for (k, r) in runs.iter().enumerate() {
-            if let Some((_, ru, rtau)) = &r.records {
-                u[k * m_t * 3 * n..k * m_t * 3 * n + ru.len()].copy_from_slice(ru);
-                tau[k * m_t * n..k * m_t * n + rtau.len()].copy_from_slice(rtau);
+/// The runs of a batch as the core computed them, one row per run: the
+/// per-joint `metrics` (name -> (N, n); NaN for a run without them),
+/// `u_end` (N, 3n), `status` (N,), `message` (N), `t_stop` (N,), `nsteps`
+/// and `nfev` (N,); with records, `t` (m,), `u` (N, m, 3n) and `tau`
+/// (N, m, n), NaN after a run stopped. Python face: `rkarm.BatchResult`.
+#[pyclass(frozen, get_all, module = "rkarm._core")]
+pub struct CoreBatch {
+    metrics: Py<PyDict>,
+    u_end: Py<PyAny>,
+    status: Py<PyArray1<i32>>,
+    message: Vec<String>,
+    t_stop: Py<PyArray1<f64>>,
+    nsteps: Py<PyArray1<u64>>,
+    nfev: Py<PyArray1<u64>>,
+    t: Option<Py<PyArray1<f64>>>,
+    u: Option<Py<PyAny>>,
+    tau: Option<Py<PyAny>>,
+}
+
+impl CoreBatch {
+    fn new(py: Python<'_>, runs: &[BatchRun], n: usize, ts: Option<&[f64]>) -> PyResult<CoreBatch> {
+        let count = runs.len();
+        let nan_metrics = vec![rkarm_core::control::metrics::JointMetrics::NAN; n];
+        let metric = |f: &dyn Fn(&rkarm_core::control::metrics::JointMetrics) -> f64| -> Vec<f64> {
+            runs.iter()
+                .flat_map(|r| {
+                    if r.metrics.len() == n { &r.metrics } else { &nan_metrics }.iter().map(f).collect::<Vec<_>>()
+                })
+                .collect()
+        };
+        let matrix = |v: Vec<f64>, cols: usize| -> PyResult<Py<PyAny>> {
+            Ok(PyArray1::from_vec(py, v).reshape([count, cols])?.into_any().unbind())
+        };
+        let m = PyDict::new(py);
+        m.set_item("rise_time", matrix(metric(&|j| j.rise_time), n)?)?;
+        m.set_item("settling_time", matrix(metric(&|j| j.settling_time), n)?)?;
+        m.set_item("overshoot_percent", matrix(metric(&|j| j.overshoot_percent), n)?)?;
+        m.set_item("steady_state_error", matrix(metric(&|j| j.steady_state_error), n)?)?;
+        m.set_item("peak_torque", matrix(metric(&|j| j.peak_torque), n)?)?;
+        m.set_item("iae", matrix(metric(&|j| j.iae), n)?)?;
+        let mut batch = CoreBatch {
+            metrics: m.unbind(),
+            u_end: matrix(runs.iter().flat_map(|r| r.u_end.iter().copied()).collect(), 3 * n)?,
+            status: PyArray1::from_vec(py, runs.iter().map(|r| r.status as i32).collect()).unbind(),
+            message: runs.iter().map(|r| r.message.clone()).collect(),
+            t_stop: PyArray1::from_vec(py, runs.iter().map(|r| r.t_stop).collect()).unbind(),
+            nsteps: PyArray1::from_vec(py, runs.iter().map(|r| r.nsteps).collect()).unbind(),
+            nfev: PyArray1::from_vec(py, runs.iter().map(|r| r.nfev).collect()).unbind(),
+            t: None,
+            u: None,
+            tau: None,
+        };
+        if let Some(ts) = ts {
+            let m_t = ts.len();
+            // runs that stopped early have fewer records: pad with NaN
+            let mut u = vec![f64::NAN; count * m_t * 3 * n];
+            let mut tau = vec![f64::NAN; count * m_t * n];
+            for (k, r) in runs.iter().enumerate() {
+                if let Some((_, ru, rtau)) = &r.records {
+                    u[k * m_t * 3 * n..k * m_t * 3 * n + ru.len()].copy_from_slice(ru);
+                    tau[k * m_t * n..k * m_t * n + rtau.len()].copy_from_slice(rtau);
+                }
             }
+            batch.t = Some(PyArray1::from_slice(py, ts).unbind());
+            batch.u = Some(PyArray1::from_vec(py, u).reshape([count, m_t, 3 * n])?.into_any().unbind());
+            batch.tau = Some(PyArray1::from_vec(py, tau).reshape([count, m_t, n])?.into_any().unbind());
         }
-        d.set_item("t", PyArray1::from_slice(py, ts))?;
-        d.set_item("u", PyArray1::from_vec(py, u).reshape([count, m_t, 3 * n])?)?;
-        d.set_item("tau", PyArray1::from_vec(py, tau).reshape([count, m_t, n])?)?;
+        Ok(batch)
     }
-    Ok(d)
 }

@@ -22,6 +22,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<models::CorePlanarChain>()?;
     m.add_class::<control::CoreClosedLoop>()?;
     m.add_class::<control::CoreTrajectory>()?;
+    m.add_class::<control::CoreBatch>()?;
     m.add_function(wrap_pyfunction!(control::control_metrics, m)?)?;
     m.add_function(wrap_pyfunction!(control::simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(models::chain_convert, m)?)?;

@@ -702,3 +702,19 @@ def test_models_doc_examples_run(repo) -> None:
     assert blocks
     for block in blocks:
         exec(compile(block, "docs/models.md", "exec"), {})
+
+
+def test_frame_origins_are_the_base_and_the_link_ends_in_3d() -> None:
+    # reference: p_i = sum_{j <= i} l_j (cos theta_j, sin theta_j), written here in numpy
+    rng = np.random.default_rng(5)
+    chain = PlanarChain(masses=[1.0, 2.0, 0.5], lengths=[1.0, 0.7, 1.3])
+    thetas = rng.uniform(-np.pi, np.pi, size=(4, 3))
+    lengths = np.array([1.0, 0.7, 1.3])
+    expected = np.zeros((4, 4, 3))
+    expected[:, 1:, 0] = np.cumsum(lengths * np.cos(thetas), axis=1)
+    expected[:, 1:, 1] = np.cumsum(lengths * np.sin(thetas), axis=1)
+    np.testing.assert_allclose(chain.frame_origins(thetas), expected, atol=1e-14)
+    np.testing.assert_allclose(chain.frame_origins(thetas[0]), expected[0], atol=1e-14)
+    np.testing.assert_array_equal(chain.frame_origins(thetas[0])[1:, :2], chain.positions(thetas[0]))
+    with pytest.raises(ShapeError):
+        chain.frame_origins([0.0, 1.0])

@@ -15,7 +15,7 @@ use pyo3::sync::PyOnceLock;
 use rkarm_core::integrate::system::OdeSystem;
 use rkarm_core::models::{
     absolute_to_relative, relative_to_absolute, torque_absolute_to_relative, torque_relative_to_absolute, Algorithm,
-    ChainWorkspace, FreeArm, Linearizer, PlanarChain,
+    ArmModel, ChainWorkspace, FreeArm, Linearizer, PlanarChain,
 };
 use rkarm_core::{CoreError, Result as CoreResult};
 
@@ -273,6 +273,21 @@ impl CorePlanarChain {
             let (out, _) = self.map(py, [("theta", Some(theta))], &[n, 2], |c, [th], o, _| {
                 c.positions(th, &mut pts)?;
                 copy_points(&pts, o);
+                Ok(())
+            })?;
+            Ok(out)
+        })
+    }
+
+    /// The points to draw the arm through (`ArmModel::frame_origins`): the
+    /// base, then the far end of every link, in 3-D (z = 0), shape (..., n + 1, 3).
+    fn frame_origins<'py>(&self, py: Python<'py>, theta: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        guarded(py, || {
+            let n = self.chain.n();
+            let (out, _) = self.map(py, [("theta", Some(theta))], &[n + 1, 3], |c, [th], o, _| {
+                for (o, p) in o.chunks_exact_mut(3).zip(ArmModel::frame_origins(c, th)?) {
+                    o.copy_from_slice(&p);
+                }
                 Ok(())
             })?;
             Ok(out)

@@ -169,6 +169,20 @@ class PlanarChain:
         """
         return finite_result("positions", "theta", self._core.positions(floats("theta", theta)))
 
+    def frame_origins(self, theta: ArrayLike) -> NDArray[np.float64]:
+        """The points to draw the arm through, in 3-D: the base, then the far end of every link,
+        shape ``(n + 1, 3)`` (or ``(B, n + 1, 3)``); z = 0 for the planar chain. What the core's
+        ``ArmModel`` trait asks every arm for, so that a drawing made from it serves any arm.
+
+        >>> import numpy as np
+        >>> from rkarm.models import PlanarChain
+        >>> PlanarChain(masses=[1.0, 1.0], lengths=[1.0, 0.5]).frame_origins([0.0, np.pi / 2]).round(12)
+        array([[0. , 0. , 0. ],
+               [1. , 0. , 0. ],
+               [1. , 0.5, 0. ]])
+        """
+        return finite_result("frame_origins", "theta", self._core.frame_origins(floats("theta", theta)))
+
     def end_effector(self, theta: ArrayLike) -> NDArray[np.float64]:
         """The end effector ``sum_j l_j (cos theta_j, sin theta_j)``, shape ``(2,)`` (or ``(B, 2)``)."""
         return finite_result("end_effector", "theta", self._core.end_effector(floats("theta", theta)))

@@ -174,9 +174,9 @@ def _draw_joint(axes: tuple[Axes, Axes, Axes], tr: Trajectory, i: int, xlabel: b
 
 
 def _pose_points(tr: Trajectory, theta: Array) -> Array:
-    """The base followed by the mass positions for one pose, shape ``(n + 1, 2)``."""
-    p = np.asarray(tr.chain.positions(np.asarray(theta, dtype=np.float64)), dtype=np.float64)
-    return np.vstack([np.zeros((1, 2)), p])
+    """The base followed by the link ends for one pose, shape ``(n + 1, 2)``: the arm's
+    ``frame_origins`` (what every arm model provides to be drawn) in the plane of the drawing."""
+    return np.asarray(tr.chain.frame_origins(np.asarray(theta, dtype=np.float64)), dtype=np.float64)[:, :2]
 
 
 def _mass_sizes(tr: Trajectory) -> Array:

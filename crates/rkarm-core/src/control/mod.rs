@@ -25,4 +25,4 @@ pub use batch::{simulate_batch, BatchOptions, BatchRun};
 pub use closed_loop::{ClosedLoop, StepOutputs};
 pub use law::{Controller, Law};
 pub use reference::Reference;
-pub use simulate::{check_output_size, simulate, simulate_limited, Stepping, Trajectory};
+pub use simulate::{simulate, simulate_limited, Stepping, Trajectory};

@@ -284,9 +284,8 @@ struct Limits<'a> {
 }
 
 /// The up-front output check of [`simulate_limited`]: the records a run makes
-/// at least (`known_records`) must fit in `max_output_bytes`. Public so that
-/// a caller that runs a simulation in pieces checks the whole run once.
-pub fn check_output_size<M: ArmModel>(
+/// at least (`known_records`) must fit in `max_output_bytes`.
+fn check_output_size<M: ArmModel>(
     sys: &ClosedLoop<M>,
     span: (f64, f64),
     stepping: &Stepping,

@@ -218,13 +218,6 @@ pub fn as_f64_mut(x: &mut [Lanes<1>]) -> &mut [f64] {
     unsafe { std::slice::from_raw_parts_mut(x.as_mut_ptr().cast::<f64>(), x.len()) }
 }
 
-/// Pairs of lanes of width one as pairs of numbers (the same memory).
-#[inline(always)]
-pub fn as_f64_pairs_mut(x: &mut [[Lanes<1>; 2]]) -> &mut [[f64; 2]] {
-    // SAFETY: as in as_lanes; arrays of layout-identical elements are layout-identical
-    unsafe { std::slice::from_raw_parts_mut(x.as_mut_ptr().cast::<[f64; 2]>(), x.len()) }
-}
-
 /// A pack of width one as its run's numbers (None for a wider pack): the
 /// code written for any width takes a single run's own path.
 #[inline(always)]
@@ -233,7 +226,7 @@ pub fn as_run_slice<const N: usize>(x: &[Lanes<N>]) -> Option<&[f64]> {
     (N == 1).then(|| unsafe { std::slice::from_raw_parts(x.as_ptr().cast::<f64>(), x.len()) })
 }
 
-/// [`as_run_slice`] for pairs, mutable.
+/// [`as_run_slice`] for pairs, mutable (the workspace's [cos, sin]).
 #[inline(always)]
 pub fn as_run_pairs_mut<const N: usize>(x: &mut [[Lanes<N>; 2]]) -> Option<&mut [[f64; 2]]> {
     // SAFETY: as in as_run_slice; arrays of layout-identical elements are layout-identical

@@ -48,7 +48,7 @@ def time_rkarm(h: float, repeats: int, record: bool) -> float:
             steps = tr.nsteps
         else:
             raw = loop.simulate(m._core, 0.0, t1, u0, h, None, np.array([t1]))
-            steps = raw["nsteps"]
+            steps = raw.nsteps
         best = min(best, time.perf_counter() - start)
     return 1e6 * best / steps
 

@@ -7,7 +7,9 @@
 //! run uses) works on N runs per instruction. Each lane computes exactly what
 //! its run computes alone (the same IEEE operations in the same order, the
 //! same vectorised sin/cos), so a batch equals its runs one by one, bit for
-//! bit; the tests check it.
+//! bit; the tests check it. A pack is stepped as a single run is, by
+//! [`FixedRun`] and [`TableauStepper`]: it is an [`OdeSystem`] of N x 3n
+//! values laid out as lanes (`PackSystem`).
 //!
 //! A pack is used when every run of it is continuous (no sampling), on the
 //! same plant and controller model, under the same law kind with the same
@@ -27,10 +29,12 @@ use super::law::Law;
 use super::metrics::MetricsAccumulator;
 use super::reference::Reference;
 use super::simulate::{Stepping, RUN_FINISHED};
-use crate::integrate::driver::{interrupted_message, validate, FixedGrid, Output, Status, SAME_POINT};
-use crate::integrate::steppers::sums::combine;
-use crate::integrate::steppers::Scheme;
+use crate::error::{CoreError, Result};
+use crate::integrate::driver::{interrupted_message, validate, FixedGrid, FixedRun, Output, Status, SAME_POINT};
+use crate::integrate::steppers::{Scheme, Stepper, TableauStepper};
+use crate::integrate::system::OdeSystem;
 use crate::methods::tableau::Tableau;
+use crate::models::lanes::{as_lanes, as_lanes_mut};
 use crate::models::{ArmModel, Lanes, Real};
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -68,10 +72,11 @@ pub(crate) fn supported(width: usize) -> bool {
     }
 }
 
-/// What every pack of a batch shares: the tableau, the grid, the record picks.
+/// What every pack of a batch shares: the tableau, the span and step, the record picks.
 pub(crate) struct PackPlan<'a> {
     tab: &'a Tableau,
-    grid: FixedGrid,
+    span: (f64, f64),
+    h: f64,
     /// Step indices whose records were asked for (t_eval on the grid), in order.
     picks: Option<Vec<u64>>,
 }
@@ -90,7 +95,7 @@ impl<'a> PackPlan<'a> {
             None => None,
             Some(ts) => Some(grid_picks(ts, &grid, *h)?),
         };
-        Some(PackPlan { tab, grid, picks })
+        Some(PackPlan { tab, span: opts.span, h: *h, picks })
     }
 }
 
@@ -379,94 +384,105 @@ impl<const N: usize> PackRecords<N> {
     }
 }
 
-/// The fixed-step driver's loop ([`crate::integrate::driver::integrate_fixed`] with the
-/// stepper of [`crate::integrate::steppers::TableauStepper`]: the same grid, stage sums and
-/// counts) over a pack, recording every step into the metrics.
+/// A pack as one system of N * 3n values, number j of run r at j N + r (so
+/// that the state is [`Lanes<N>`] in memory): the fixed-step run and the
+/// tableau stepper of single runs step it, and their f64 sums, value by
+/// value, are each lane's sums. It records every step into the metrics.
+struct PackSystem<'a, const N: usize, L, M: ArmModel> {
+    pack: Pack<'a, N, L, M>,
+    records: PackRecords<N>,
+    /// Record the next evaluation (the first stage of step k, at the step's
+    /// start) as step k: its torque is the one applied there.
+    record_next: Option<u64>,
+}
+
+impl<const N: usize, L: LinkCount, M: ArmModel> PackSystem<'_, N, L, M> {
+    /// Record step k at (t, y), the torque computed for it.
+    #[inline(always)]
+    fn record(&mut self, k: u64, t: f64, y: &[f64]) {
+        let u = as_lanes::<N>(y);
+        self.pack.command(t, u);
+        self.records.push(k, t, u, &self.pack.core.tau);
+    }
+}
+
+impl<const N: usize, L: LinkCount, M: ArmModel> OdeSystem for PackSystem<'_, N, L, M> {
+    fn dim(&self) -> usize {
+        N * 3 * self.pack.n()
+    }
+
+    /// An error when a lane's rates cross the divergence limit (the pack then
+    /// gives up; its runs are run one by one, and say where).
+    #[inline(always)]
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<()> {
+        let u = as_lanes::<N>(y);
+        if !self.pack.rhs(t, u, as_lanes_mut::<N>(dydt)) {
+            return Err(CoreError::invalid("pack", "a run crossed the divergence limit"));
+        }
+        if let Some(k) = self.record_next.take() {
+            self.records.push(k, t, u, &self.pack.core.tau);
+        }
+        Ok(())
+    }
+}
+
+/// The fixed-step run of single runs ([`FixedRun`] with the
+/// [`TableauStepper`]: the same grid, stage sums and counts) over a pack,
+/// recording every step into the metrics.
 #[inline(always)]
 fn step_pack<const N: usize, L: LinkCount, M: ArmModel>(
     plan: &PackPlan<'_>,
-    mut pack: Pack<'_, N, L, M>,
+    pack: Pack<'_, N, L, M>,
     u0: &[Vec<f64>],
     abort: &AtomicBool,
 ) -> Option<Vec<BatchRun>> {
-    let (tab, grid) = (plan.tab, plan.grid);
-    let (n, s) = (pack.n(), tab.stages);
-    let dim = 3 * n;
+    let tab = plan.tab;
+    let dim = 3 * pack.n();
     if u0.len() != N || u0.iter().any(|u| u.len() != dim || u.iter().any(|v| !v.is_finite())) {
         return None;
     }
-    let zero = Lanes::splat(0.0);
-    let mut y: Vec<Lanes<N>> = (0..dim).map(|j| Lanes(std::array::from_fn(|r| u0[r][j]))).collect();
-    let (mut y_new, mut stage, mut k) = (vec![zero; dim], vec![zero; dim], vec![zero; s * dim]);
-    let mut records = PackRecords::new(&pack, plan.picks.clone());
-    // the torque at the start of a step comes with its first stage (unless that stage is skipped or never forms it)
+    let y0: Vec<f64> = (0..dim * N).map(|i| u0[i % N][i / N]).collect();
+    // the torque at the start of a step comes with its first stage (unless that stage is handed on or never forms it)
     let tau_from_first_stage = !tab.fsal && !pack.core.fast_paper_pid;
-    let (mut first_ready, mut nfev, mut nsteps) = (false, 0u64, 0u64);
-    let mut t = grid.at(0);
+    let records = PackRecords::new(&pack, plan.picks.clone());
+    let mut sys = PackSystem { pack, records, record_next: None };
+    let mut run = FixedRun::new(TableauStepper::new(tab, N * dim), plan.span, &y0, plan.h, vec![]);
     let mut interrupted = false;
-    while nsteps < grid.steps {
-        let t_end = grid.at(nsteps + 1);
-        let h = t_end - t;
-        if !first_ready {
-            if !pack.rhs(t, &y, &mut k[..dim]) {
-                return None;
-            }
-            nfev += 1;
+    while !run.done() {
+        // no requested times: step k ends on grid point k + 1
+        let k = run.nsteps();
+        if tau_from_first_stage {
+            sys.record_next = Some(k);
+        } else {
+            sys.record(k, run.t(), run.y());
         }
-        if !tau_from_first_stage {
-            pack.command(t, &y);
-        }
-        records.push(nsteps, t, &y, &pack.core.tau);
-        for i in 1..s {
-            combine(&mut stage, &y, h, &tab.a[i * s..i * s + i], &k);
-            let (_, rest) = k.split_at_mut(i * dim);
-            if !pack.rhs(t + tab.c[i] * h, &stage, &mut rest[..dim]) {
-                return None;
-            }
-            nfev += 1;
-        }
-        combine(&mut y_new, &y, h, &tab.b, &k);
-        if tab.fsal {
-            k.copy_within((s - 1) * dim..s * dim, 0);
-            first_ready = true;
-        }
-        nsteps += 1;
-        if !all_finite(&y_new) {
-            return None;
-        }
-        std::mem::swap(&mut y, &mut y_new);
-        t = t_end;
-        if nsteps.is_multiple_of(4096) && abort.load(Ordering::Relaxed) {
+        run.step(&mut sys).ok()?;
+        if run.nsteps().is_multiple_of(4096) && abort.load(Ordering::Relaxed) {
             interrupted = true;
             break;
         }
     }
-    pack.command(t, &y);
-    records.push(nsteps, t, &y, &pack.core.tau);
-    let (status, message, t_stop) = if interrupted {
-        (Status::Interrupted, interrupted_message(t), t)
+    let (t, nsteps) = (run.t(), run.nsteps());
+    sys.record(nsteps, t, run.y());
+    let (status, message) = if interrupted {
+        (Status::Interrupted, interrupted_message(t))
     } else {
-        (Status::Finished, RUN_FINISHED.to_string(), grid.at(grid.steps))
+        (Status::Finished, RUN_FINISHED.to_string())
     };
+    let (y, nfev, records) = (as_lanes::<N>(run.y()), run.stepper().nfev(), &mut sys.records);
     let runs = (0..N)
         .map(|r| BatchRun {
             metrics: records.metrics.iter().map(|m| m.finish(r)).collect(),
             u_end: y.iter().map(|v| v.0[r]).collect(),
             status,
             message: message.clone(),
-            t_stop,
+            t_stop: t,
             nsteps,
             nfev,
             records: records.picks.as_ref().map(|_| std::mem::take(&mut records.picked[r])),
         })
         .collect();
     Some(runs)
-}
-
-/// Whether every lane of every number is finite (a branch-free reduction).
-#[inline(always)]
-fn all_finite<const N: usize>(v: &[Lanes<N>]) -> bool {
-    all_within(v, f64::MAX)
 }
 
 /// Whether every lane of every number has |x| <= bound (NaN is not).

@@ -250,12 +250,151 @@ pub(crate) fn validate_t_eval(ts: &[f64], (t0, t1): (f64, f64), slack: f64) -> R
     Ok(())
 }
 
+/// A fixed-step run in progress, one step at a time: the grid of
+/// `FixedGrid` with the requested times that fall between its points
+/// inserted as step ends, the stepper, and the check that a step stayed
+/// finite. [`integrate_fixed`] records it into a [`Solution`]; a pack of
+/// closed loops (`control::packs`) into its metrics.
+pub struct FixedRun<K> {
+    stepper: K,
+    grid: FixedGrid,
+    dir: f64,
+    /// Two times closer than this are the same point.
+    same: f64,
+    targets: Vec<f64>,
+    next_target: usize,
+    y: Vec<f64>,
+    y_new: Vec<f64>,
+    t: f64,
+    /// Grid points reached.
+    k: u64,
+    nsteps: u64,
+}
+
+/// Why a step of a [`FixedRun`] failed: the right-hand side's error, or a
+/// non-finite state (the message says where).
+pub struct StepFailure {
+    pub message: String,
+    pub error: Option<CoreError>,
+}
+
+impl<K: Stepper> FixedRun<K> {
+    /// A run of valid arguments (see `validate`) from (t0, y0) to t1,
+    /// stepping `stepper` with h; `targets` (sorted, in the span) are the
+    /// times to land on.
+    pub fn new(stepper: K, (t0, t1): (f64, f64), y0: &[f64], h: f64, targets: Vec<f64>) -> FixedRun<K> {
+        // two times closer than this are the same point; relative to the span
+        // as well as to h, so that a step longer than the span does not merge
+        // the output times inside it with t0 (on valid steps, h <= span, it is
+        // SAME_POINT * h as ever)
+        let same = SAME_POINT * h.min((t1 - t0).abs());
+        FixedRun {
+            stepper,
+            grid: FixedGrid::new(t0, t1, h),
+            dir: (t1 - t0).signum(),
+            same,
+            targets,
+            next_target: 0,
+            y: y0.to_vec(),
+            y_new: vec![0.0; y0.len()],
+            t: t0,
+            k: 0,
+            nsteps: 0,
+        }
+    }
+
+    /// The requested times at t0 (indices into the targets), passed.
+    pub fn targets_at_start(&mut self) -> std::ops::Range<usize> {
+        let start = self.next_target;
+        self.pass_targets_at(self.t);
+        start..self.next_target
+    }
+
+    fn pass_targets_at(&mut self, t: f64) {
+        while self.targets.get(self.next_target).is_some_and(|&te| (te - t).abs() <= self.same) {
+            self.next_target += 1;
+        }
+    }
+
+    /// Whether the run reached t1.
+    #[inline(always)]
+    pub fn done(&self) -> bool {
+        self.k >= self.grid.steps
+    }
+
+    /// One step: to the next grid point, or to a requested time before it.
+    /// Returns the requested times reached (indices into the targets).
+    #[inline(always)]
+    pub fn step<S: OdeSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+    ) -> std::result::Result<std::ops::Range<usize>, StepFailure> {
+        let (t, t_grid) = (self.t, self.grid.at(self.k + 1));
+        // a requested time strictly inside (t, t_grid) becomes the step's end
+        let (t_end, on_grid, target_here) = match self.targets.get(self.next_target) {
+            Some(&te) if (t_grid - te) * self.dir > self.same => (te, false, true),
+            Some(&te) if (te - t_grid).abs() <= self.same => (t_grid, true, true),
+            _ => (t_grid, true, false),
+        };
+        if let Err(e) = self.stepper.step(sys, t, t_end - t, &self.y, &mut self.y_new) {
+            return Err(StepFailure { message: e.to_string(), error: Some(e) });
+        }
+        self.nsteps += 1;
+        if !self.y_new.iter().fold(true, |ok, x| ok & x.is_finite()) {
+            let i = self.y_new.iter().position(|x| !x.is_finite()).unwrap_or(0);
+            let message = format!(
+                "the solution became non-finite (component {i} = {}) in the step from t = {t} to t = {t_end}; the step size may be too large for this problem (stability), or the solution blows up",
+                self.y_new[i]
+            );
+            return Err(StepFailure { message, error: None });
+        }
+        std::mem::swap(&mut self.y, &mut self.y_new);
+        self.t = t_end;
+        if on_grid {
+            self.k += 1;
+        }
+        let start = self.next_target;
+        if target_here {
+            self.next_target += 1;
+            self.pass_targets_at(t_end);
+        }
+        Ok(start..self.next_target)
+    }
+
+    /// The time reached.
+    #[inline(always)]
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+
+    /// The state at [`FixedRun::t`].
+    #[inline(always)]
+    pub fn y(&self) -> &[f64] {
+        &self.y
+    }
+
+    /// Requested time i.
+    pub fn target(&self, i: usize) -> f64 {
+        self.targets[i]
+    }
+
+    /// Steps taken.
+    #[inline(always)]
+    pub fn nsteps(&self) -> u64 {
+        self.nsteps
+    }
+
+    pub fn stepper(&self) -> &K {
+        &self.stepper
+    }
+}
+
 /// Integrate with fixed steps of `stepper` (made for `sys.dim()` values; see
 /// [`crate::with_stepper!`]). `keep_going` is polled every few thousand steps
 /// with the time reached (for a progress bar; return false to interrupt, e.g.
 /// on Ctrl-C); the partial solution is kept.
 pub fn integrate_fixed<K: Stepper, S: OdeSystem + ?Sized>(
-    mut stepper: K,
+    stepper: K,
     sys: &mut S,
     (t0, t1): (f64, f64),
     y0: &[f64],
@@ -267,85 +406,47 @@ pub fn integrate_fixed<K: Stepper, S: OdeSystem + ?Sized>(
     if y0.len() != n {
         return Err(CoreError::invalid("y0", format!("has {} components but the system has dimension {n}", y0.len())));
     }
-    let dir = validate(t0, t1, h, y0, output)?;
-    let fixed_grid = FixedGrid::new(t0, t1, h);
-    check_output_size(&fixed_grid, n, output, opts.max_output_bytes)?;
-    // two times closer than this are the same point; relative to the span
-    // as well as to h, so that a step longer than the span does not merge
-    // the output times inside it with t0 (on valid steps, h <= span, it is
-    // SAME_POINT * h as ever)
-    let same = SAME_POINT * h.min((t1 - t0).abs());
-    let (n_grid, grid) = (fixed_grid.steps, |k: u64| fixed_grid.at(k));
-
+    validate(t0, t1, h, y0, output)?;
+    check_output_size(&FixedGrid::new(t0, t1, h), n, output, opts.max_output_bytes)?;
     let (every, targets) = match output {
         Output::EveryStep => (true, Vec::new()),
         Output::At(ts) => (false, ts.clone()),
     };
+    let mut run = FixedRun::new(stepper, (t0, t1), y0, h, targets);
     let mut sol = Solution::new(n, t0);
-    let mut next_target = 0usize;
     let record = |sol: &mut Solution, t: f64, y: &[f64]| {
         sol.t.push(t);
         sol.y.extend_from_slice(y);
     };
-    // outputs requested at t0
-    while next_target < targets.len() && (targets[next_target] - t0).abs() <= same {
-        record(&mut sol, targets[next_target], y0);
-        next_target += 1;
+    for i in run.targets_at_start() {
+        record(&mut sol, run.target(i), y0);
     }
     if every {
         record(&mut sol, t0, y0);
     }
-
-    let mut y = y0.to_vec();
-    let mut y_new = vec![0.0; n];
-    let mut t = t0;
-    let mut k = 0u64;
-    while k < n_grid {
-        let t_grid = grid(k + 1);
-        // a requested time strictly inside (t, t_grid) becomes the step's end
-        let (t_end, is_grid, target_here) = match targets.get(next_target) {
-            Some(&te) if (t_grid - te) * dir > same => (te, false, true),
-            Some(&te) if (te - t_grid).abs() <= same => (t_grid, true, true),
-            _ => (t_grid, true, false),
-        };
-        if let Err(e) = stepper.step(sys, t, t_end - t, &y, &mut y_new) {
-            // keep what was computed; the caller decides how to report it
-            sol.status = Status::Failed;
-            sol.message = e.to_string();
-            sol.t_stop = t;
-            sol.error = Some(e);
-            break;
-        }
-        sol.nsteps += 1;
-        if let Some(i) = y_new.iter().position(|x| !x.is_finite()) {
-            sol.status = Status::Failed;
-            sol.message = format!(
-                "the solution became non-finite (component {i} = {}) in the step from t = {t} to t = {t_end}; the step size may be too large for this problem (stability), or the solution blows up",
-                y_new[i]
-            );
-            sol.t_stop = t;
-            break;
-        }
-        std::mem::swap(&mut y, &mut y_new);
-        t = t_end;
-        if is_grid {
-            k += 1;
-        }
-        if every {
-            record(&mut sol, t, &y);
-        }
-        if target_here {
-            record(&mut sol, targets[next_target], &y);
-            next_target += 1;
-            while next_target < targets.len() && (targets[next_target] - t).abs() <= same {
-                record(&mut sol, targets[next_target], &y);
-                next_target += 1;
+    while !run.done() {
+        let t = run.t();
+        let reached = match run.step(sys) {
+            Ok(reached) => reached,
+            Err(failure) => {
+                // keep what was computed; the caller decides how to report it
+                sol.status = Status::Failed;
+                sol.message = failure.message;
+                sol.t_stop = t;
+                sol.error = failure.error;
+                break;
             }
+        };
+        if every {
+            record(&mut sol, run.t(), run.y());
         }
-        if sol.nsteps.is_multiple_of(4096) && !keep_going(t) {
+        for i in reached {
+            record(&mut sol, run.target(i), run.y());
+        }
+        if run.nsteps().is_multiple_of(4096) && !keep_going(run.t()) {
             sol.status = Status::Interrupted;
-            sol.message = interrupted_message(t);
-            sol.t_stop = t;
+            sol.message = interrupted_message(run.t());
+            sol.t_stop = run.t();
             break;
         }
     }
@@ -353,8 +454,9 @@ pub fn integrate_fixed<K: Stepper, S: OdeSystem + ?Sized>(
         sol.message = FINISHED.to_string();
         sol.t_stop = t1;
     }
-    sol.nfev = stepper.nfev();
-    sol.counters = stepper.counters();
+    sol.nsteps = run.nsteps();
+    sol.nfev = run.stepper().nfev();
+    sol.counters = run.stepper().counters();
     Ok(sol)
 }
 

@@ -190,18 +190,22 @@ impl<const N: usize> Real for Lanes<N> {
     }
 }
 
-/// A single run's numbers as lanes of width one (the same memory).
+/// N runs' numbers, interleaved (number j of run r at `x[j * N + r]`), as
+/// lanes (the same memory); a single run's numbers are lanes of width one.
+/// The length must be a multiple of N.
 #[inline(always)]
-pub fn as_lanes(x: &[f64]) -> &[Lanes<1>] {
-    // SAFETY: Lanes<1> is repr(transparent) over [f64; 1], which has f64's layout
-    unsafe { std::slice::from_raw_parts(x.as_ptr().cast::<Lanes<1>>(), x.len()) }
+pub fn as_lanes<const N: usize>(x: &[f64]) -> &[Lanes<N>] {
+    assert!(x.len().is_multiple_of(N), "{} values do not make lanes of {N}", x.len());
+    // SAFETY: Lanes<N> is repr(transparent) over [f64; N], which has the layout of N f64 in a row
+    unsafe { std::slice::from_raw_parts(x.as_ptr().cast::<Lanes<N>>(), x.len() / N) }
 }
 
 /// [`as_lanes`], mutable.
 #[inline(always)]
-pub fn as_lanes_mut(x: &mut [f64]) -> &mut [Lanes<1>] {
+pub fn as_lanes_mut<const N: usize>(x: &mut [f64]) -> &mut [Lanes<N>] {
+    assert!(x.len().is_multiple_of(N), "{} values do not make lanes of {N}", x.len());
     // SAFETY: as in as_lanes
-    unsafe { std::slice::from_raw_parts_mut(x.as_mut_ptr().cast::<Lanes<1>>(), x.len()) }
+    unsafe { std::slice::from_raw_parts_mut(x.as_mut_ptr().cast::<Lanes<N>>(), x.len() / N) }
 }
 
 /// Lanes of width one as the run's numbers (the same memory).

@@ -28,7 +28,7 @@ impl Stages {
     }
 
     /// k_0 = f(t, y), unless it is known already; from then on it is not.
-    #[inline]
+    #[inline(always)]
     pub fn first<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, t: f64, y: &[f64]) -> Result<()> {
         if !self.first_ready {
             sys.rhs(t, y, &mut self.k[..self.n])?;
@@ -70,7 +70,7 @@ impl Stages {
     }
 
     /// out = y + h sum_j w_j k_j.
-    #[inline]
+    #[inline(always)]
     pub fn combine(&self, out: &mut [f64], y: &[f64], h: f64, w: &[f64]) {
         linear_combination(out, Some(y), h, w, &self.k);
     }

@@ -10,6 +10,7 @@ use std::ops::{Add, AddAssign, Mul};
 /// the compiler keeps in registers and unrolls, instead of a loop of
 /// unknown length that stores `out` after every stage. The additions are
 /// the same, in the same order, so the results are identical.
+#[inline(always)]
 pub(crate) fn linear_combination(out: &mut [f64], base: Option<&[f64]>, h: f64, w: &[f64], k: &[f64]) {
     match out.len() {
         1 => fixed_combination::<1>(out, base, h, w, k),

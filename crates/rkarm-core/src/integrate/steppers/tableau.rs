@@ -31,6 +31,7 @@ impl<T: Deref<Target = Tableau>> TableauStepper<T> {
         self.k.stage(i)
     }
 
+    #[inline(always)]
     fn eval_stages<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, t: f64, h: f64, y: &[f64]) -> Result<()> {
         eval_stages(&self.tab, &mut self.k, sys, (t, h), y)
     }
@@ -38,6 +39,7 @@ impl<T: Deref<Target = Tableau>> TableauStepper<T> {
 
 /// Evaluate every stage of a step of size h from (t, y) into `k`; the first
 /// only unless it was supplied.
+#[inline(always)]
 fn eval_stages<S: OdeSystem + ?Sized>(
     tab: &Tableau,
     k: &mut Stages,
@@ -79,6 +81,11 @@ impl<T: Deref<Target = Tableau>> Stepper for TableauStepper<T> {
 
     /// If the tableau is FSAL and the previous step ended at this (t, y), its
     /// last stage is reused.
+    ///
+    /// The step is always inlined, down to the stage sums: a pack of closed
+    /// loops (`control::packs`) runs it in a kernel compiled for AVX-512 or
+    /// AVX2, and only what is inlined there is compiled for them.
+    #[inline(always)]
     fn step<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, t: f64, h: f64, y: &[f64], y_new: &mut [f64]) -> Result<()> {
         self.trial(sys, t, h, y, y_new)?;
         if self.tab.fsal {
@@ -88,6 +95,7 @@ impl<T: Deref<Target = Tableau>> Stepper for TableauStepper<T> {
         Ok(())
     }
 
+    #[inline(always)]
     fn trial<S: OdeSystem + ?Sized>(
         &mut self,
         sys: &mut S,

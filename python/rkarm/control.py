@@ -23,7 +23,7 @@ The reference ``theta_d(t)`` is a constant set point (``target``) or, with
 ``torque_limit`` (``|tau_i| <= limit_i`` after the law), ``period`` (None:
 continuous, the law evaluated at every stage of every step; a number:
 sampled-and-held, the torque computed at ``t0 + k period`` from the state there
-and held until the next sample) and ``model`` (the :class:`PlanarChain` the
+and held until the next sample) and ``model`` (the arm model, a :class:`rkarm.models.PlanarChain` say, the
 controller believes in, default the plant itself: set it to study model
 error). Continuous and sampled control give different results; the
 trajectory says which was used (``Trajectory.sampling``).
@@ -44,7 +44,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _core
 from ._checks import as_float, is_real
 from .errors import InvalidArgumentError, ShapeError
-from .models import PlanarChain
+from .models import ArmModel, check_arm
 from .systems import BuiltinSystem
 
 __all__ = [
@@ -236,7 +236,7 @@ class Controller:
     path: Quintic | None = None
     torque_limit: Gain | None = None
     period: float | None = None
-    model: PlanarChain | None = field(default=None, compare=False)
+    model: ArmModel | None = field(default=None, compare=False)
 
     #: A named class's field for each gain of its law (the generic controller has none).
     _FIELDS: ClassVar[dict[str, str]] = {}
@@ -263,11 +263,8 @@ class Controller:
             _check_time(owner, "period (controller.period)", self.period, positive=True)
         if self.path is not None and not isinstance(self.path, Quintic):
             raise InvalidArgumentError(f"{owner}: path must be a rkarm.control.Quintic or None, got {self.path!r}")
-        if self.model is not None and not isinstance(self.model, PlanarChain):
-            raise InvalidArgumentError(
-                f"{owner}: model must be a rkarm.models.PlanarChain (the model the controller believes in) or None, "
-                f"got {type(self.model).__name__}"
-            )
+        if self.model is not None:
+            check_arm(f"{owner}: model (the arm the controller believes in, or None)", self.model)
 
     def _check_gains(self, owner: str, n: int | None) -> None:
         """The gains by the law's registry entry: its names only, the required ones given, each by its rule."""
@@ -293,7 +290,7 @@ class Controller:
         """``"continuous"`` or ``"sampled-and-held every <period> s"``."""
         return "continuous" if self.period is None else f"sampled-and-held every {self.period:g} s"
 
-    def system(self, chain: PlanarChain, theta0: ArrayLike | None = None) -> ClosedLoopSystem:
+    def system(self, chain: ArmModel, theta0: ArrayLike | None = None) -> ClosedLoopSystem:
         """The arm under this controller (continuous control) as a built-in system for
         :func:`rkarm.solve_ivp`: state ``[x, theta, theta']`` (3n), integrated in Rust.
         ``theta0`` is needed only by a quintic path without a ``start``."""
@@ -305,9 +302,9 @@ class Controller:
         """The law's gain vectors under the registry's names (those left out stay out: the core fills zeros)."""
         return {name: _gains(self._FIELDS.get(name, name), v, n).tolist() for name, v in self.gains.items()}
 
-    def _core_loop(self, chain: PlanarChain, theta0: ArrayLike | None = None) -> _core.CoreClosedLoop:
-        """The Rust closed loop of this controller on ``chain``."""
-        n = chain.n
+    def _core_loop(self, chain: ArmModel, theta0: ArrayLike | None = None) -> _core.CoreClosedLoop:
+        """The Rust closed loop of this controller on ``chain`` (any arm model of the core's kinds)."""
+        n = check_arm("arm", chain).n
         target = _gains("target", self.target, n)
         path = None
         if self.path is not None:

@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 
 from . import _checks as checks
 from .errors import InvalidArgumentError, NotSupportedError
+from .models import reach
 from .scenarios import ReducedArmRun
 from .simulation import Trajectory
 
@@ -189,7 +190,7 @@ def _arm_limits(tr: Trajectory, extra: Array | None = None) -> tuple[float, floa
     """Bounds (x0, x1, y0, y1) enclosing the base, every recorded mass position and ``extra``
     points (shape (k, 2)), widened so that the width/height ratio lies in [0.75, 1.5].
 
-    The recorded positions are used rather than the reach sum(l): a hanging or folded arm
+    The recorded positions are used rather than the reach: a hanging or folded arm
     would otherwise occupy a small corner of the panel. The ratio bound keeps an arm that
     only swings in a thin strip (a vertical start, say) from giving a sliver of a panel;
     callers size their figures from the ratio, so the equal-aspect axes fill them.
@@ -198,7 +199,7 @@ def _arm_limits(tr: Trajectory, extra: Array | None = None) -> tuple[float, floa
     pts = np.vstack([pts, np.zeros((1, 2))] + ([extra] if extra is not None else []))
     pts = pts[np.all(np.isfinite(pts), axis=1)]
     lo, hi = pts.min(axis=0), pts.max(axis=0)
-    floor = 0.05 * float(np.sum(tr.chain.lengths))  # a degenerate (all-in-a-point) extent
+    floor = 0.05 * reach(tr.chain)  # a degenerate (all-in-a-point) extent
     w, h = max(float(hi[0] - lo[0]), floor), max(float(hi[1] - lo[1]), floor)
     w, h = max(w, 0.75 * h), max(h, w / 1.5)
     cx, cy = float(lo[0] + hi[0]) / 2, float(lo[1] + hi[1]) / 2

@@ -57,7 +57,7 @@ def _summary(tr: Trajectory, sc: Scenario, interrupted: bool) -> str:
     step = f"h = {tr.h:g}" if tr.h is not None else f"adaptive, rtol = {tr.rtol:g}"
     lines = [
         f"scenario: {sc.name} - {sc.title}",
-        f"arm: {tr.n} links, masses {list(tr.chain.masses)}, lengths {list(tr.chain.lengths)}, g = {tr.chain.g}",
+        f"arm: {tr.n} links, {tr.chain!r}",
         f"controller: {tr.controller.law}, {tr.sampling}",
         f"method: {tr.method}, {step}; {tr.nsteps} steps, {tr.nfev} evaluations",
         f"span: [{tr.t[0]:g}, {tr.t[-1]:g}], {tr.t.size} records",

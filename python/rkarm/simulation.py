@@ -25,7 +25,7 @@ from .control import Controller
 from .errors import Interrupted, InvalidArgumentError
 from .ivp import CONTROLLERS, _as_span, _as_times, _resolve_method, output_limit
 from .methods import Method
-from .models import PlanarChain
+from .models import ArmModel, check_arm
 
 if TYPE_CHECKING:
     from .scenarios import Scenario
@@ -68,7 +68,7 @@ class Trajectory:
         kept), as in SciPy's results.
     """
 
-    chain: PlanarChain
+    chain: ArmModel
     controller: Controller
     method: str
     t: Array
@@ -116,12 +116,13 @@ class Trajectory:
 
     @property
     def positions(self) -> Array:
-        """Mass positions, shape ``(m, n, 2)`` (the base is at the origin)."""
-        return self.chain.positions(self.theta)
+        """The far end of every link in the drawing's plane (x, y), shape ``(m, n, 2)``: the arm's
+        frame origins after the base (the base is at the origin); for the planar chain, the masses."""
+        return np.asarray(self.chain.frame_origins(self.theta), dtype=np.float64)[..., 1:, :2]
 
     @property
     def end_effector(self) -> Array:
-        return self.chain.end_effector(self.theta)
+        return np.asarray(self.chain.frame_origins(self.theta), dtype=np.float64)[..., -1, :2]
 
     def metrics(self) -> list[dict[str, float]]:
         """Per joint: rise time (10-90 %), 2 % settling time, overshoot (%), steady-state
@@ -245,7 +246,7 @@ def scenario_stepping(
 
 
 def simulate(
-    arm: PlanarChain | Scenario,
+    arm: ArmModel | Scenario,
     controller: Controller | None = None,
     t_span: Sequence[float] | None = None,
     *,
@@ -271,7 +272,8 @@ def simulate(
 
     Parameters
     ----------
-    arm : PlanarChain or Scenario
+    arm : ArmModel or Scenario
+        Any arm model (:class:`rkarm.models.ArmModel`: a ``PlanarChain``, say).
     controller : Controller
         :class:`rkarm.control.PaperPID`, ``PID``, ``PDGravity``, ``ComputedTorque``.
     t_span : (t0, t1), t1 > t0
@@ -314,7 +316,8 @@ def simulate(
     if isinstance(arm, dict | str):
         raise InvalidArgumentError(
             f"simulate: the first argument is a {type(arm).__name__}; give a Scenario (rkarm.load_scenario(...) "
-            "takes a file, a shipped name or a dict and checks it) or a PlanarChain with a controller and t_span"
+            "takes a file, a shipped name or a dict and checks it) or an arm model (a PlanarChain, say) with a "
+            "controller and t_span"
         )
     if isinstance(arm, ReducedArmScenario):
         raise InvalidArgumentError(
@@ -335,7 +338,7 @@ def simulate(
         arm = sc.chain
     if controller is None or t_span is None:
         raise InvalidArgumentError("simulate: give a controller and t_span (or a Scenario)")
-    chain = arm
+    chain = check_arm("simulate: arm", arm)
     n = chain.n
     th0 = _vector("theta0", theta0, n) if theta0 is not None else None
     if th0 is None:
@@ -401,7 +404,7 @@ def _run_with_progress(
 
 def _trajectory(
     raw: _core.CoreTrajectory,
-    chain: PlanarChain,
+    chain: ArmModel,
     controller: Controller,
     m: Method,
     h: float | None,

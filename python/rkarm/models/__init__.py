@@ -1,5 +1,7 @@
 """Robot-arm models: the papers' arms, computed in rkarm's Rust core.
 
+- :class:`ArmModel`: what control, simulation and drawing ask of an arm (a
+  protocol; the core's ``ArmModel`` trait in Python). The chain is one.
 - :class:`PlanarChain`: the planar n-link arm of Baccouch & Sun (2024), point
   masses at the ends of massless links, absolute angles from the x-axis,
   Lagrange's equations ``M(theta) theta'' + c(theta, theta') + G(theta) = tau``,
@@ -19,6 +21,7 @@ with no Python call per step. Conventions, formulas and the papers' errata:
 
 from __future__ import annotations
 
+from .arm import CORE_ARMS, ArmModel, check_arm, reach
 from .chain import (
     ALGORITHMS,
     ArmSystem,
@@ -33,7 +36,9 @@ from .twolink import TwoLinkArm, TwoLinkTerms, printed_terms
 
 __all__ = [
     "ALGORITHMS",
+    "CORE_ARMS",
     "PRINTED",
+    "ArmModel",
     "ArmSystem",
     "ClosedForm",
     "JointSolution",
@@ -43,8 +48,10 @@ __all__ = [
     "TwoLinkArm",
     "TwoLinkTerms",
     "absolute_to_relative",
+    "check_arm",
     "compare_printed",
     "printed_terms",
+    "reach",
     "relative_to_absolute",
     "torque_absolute_to_relative",
     "torque_relative_to_absolute",

@@ -199,3 +199,61 @@ def test_the_result_has_exactly_the_fields_of_oderesult(kwargs) -> None:
 def test_builtin_system_with_a_y0_of_the_wrong_size(h) -> None:
     with pytest.raises(ShapeError, match="y0 has 3 components but the system has dimension 4"):
         rkarm.solve_ivp(rkarm.systems.Kepler(), (0.0, 1.0), [1.0, 0.0, 0.0], h=h)
+
+
+def _fits(value, annotation) -> bool:  # type: ignore[no-untyped-def]
+    """Whether ``value`` is of ``annotation`` (the forms rkarm._raw uses: unions, list[...], NDArray, TypedDict)."""
+    import types
+    import typing
+
+    origin, args = typing.get_origin(annotation), typing.get_args(annotation)
+    if origin in (types.UnionType, typing.Union):
+        return any(_fits(value, a) for a in args)
+    if annotation is type(None):
+        return value is None
+    if typing.is_typeddict(annotation):
+        hints = typing.get_type_hints(annotation)
+        return isinstance(value, dict) and set(value) == set(hints) and all(_fits(value[k], hints[k]) for k in hints)
+    if origin is list:
+        return isinstance(value, list) and all(_fits(v, args[0]) for v in value)
+    if origin is np.ndarray:
+        return isinstance(value, np.ndarray) and value.dtype == np.float64
+    if annotation is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    return isinstance(value, annotation)
+
+
+@pytest.mark.parametrize("kind", ["fixed", "adaptive", "adaptive with events and dense output"])
+def test_the_cores_result_dict_is_the_declared_typeddict(kind):
+    """The one dict the core returns (rkarm._raw.RawSolution, what the stub declares) has exactly the
+    declared keys, each of its declared type: the stub and the binding cannot drift apart."""
+    import typing
+
+    from rkarm import _core, _raw
+
+    hints = typing.get_type_hints(_raw.RawSolution)
+    m, fun = rkarm.method("DOPRI5")._core, rkarm.systems.Kepler()._core
+    y0 = np.array([0.4, 0.0, 0.0, 2.0])
+    if kind == "fixed":
+        raw = _core.solve_fixed(m, fun, 0.0, 1.0, y0, 0.01)
+    elif kind == "adaptive":
+        raw = _core.solve_adaptive(m, fun, 0.0, 1.0, y0, 1e-8, 1e-10, (0.9, 0.04, 0.2, 10.0))
+    else:
+        raw = _core.solve_adaptive(
+            m,
+            fun,
+            0.0,
+            1.0,
+            y0,
+            1e-8,
+            1e-10,
+            (0.9, 0.04, 0.2, 10.0),
+            dense_output=True,
+            events=[lambda t, y: t - 0.5],
+            terminal=[0],
+            direction=[0.0],
+        )
+        assert raw["sol"] is not None and raw["t_events"] is not None
+    assert set(raw) == set(hints)
+    for key, annotation in hints.items():
+        assert _fits(raw[key], annotation), f"{key}: {raw[key]!r} is not {annotation}"

@@ -6,6 +6,8 @@ from typing import Any, Literal, final
 import numpy as np
 from numpy.typing import NDArray
 
+from rkarm._raw import RawSolution
+
 __version__: str
 MAX_DIGITS: int
 DEFAULT_MAX_OUTPUT_BYTES: int
@@ -202,7 +204,7 @@ def solve_fixed(
     jvp: Any = None,
     dfdt: Any = None,
     max_output_bytes: int = ...,
-) -> dict[str, Any]: ...
+) -> RawSolution: ...
 def solve_adaptive(
     method: CoreMethod,
     fun: Any,
@@ -229,7 +231,7 @@ def solve_adaptive(
     jvp: Any = None,
     dfdt: Any = None,
     max_output_bytes: int = ...,
-) -> dict[str, Any]: ...
+) -> RawSolution: ...
 def rooted_trees(max_order: int) -> list[tuple[int, list[int], int, int, str]]: ...
 def exact_residuals(
     a: list[list[str]], b: list[str], max_order: int, alpha: list[str] | None = None, beta2: str | None = None

@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _checks as checks
 from . import _core
 from ._checks import shown
+from ._raw import RawSolution
 from .errors import InvalidArgumentError, NotSupportedError, ShapeError
 from .events import LinearEvent
 from .methods import Method
@@ -201,16 +202,17 @@ def output_limit(max_output_bytes: int | float | None = None) -> int:
         ) from e
 
 
-def _result(raw: dict[str, Any], m: Method, h: float | None) -> OdeResult:
+def _result(raw: RawSolution, m: Method, h: float | None) -> OdeResult:
     # The core's dict holds every field of OdeResult but these, already of
     # the right types (crates/rkarm-py/src/solve.rs, result_dict; t_events
     # and y_events None unless events were given), so it becomes the
     # result's __dict__ as it is: the dataclass __init__ would cost about as
     # much as a short built-in run itself.
-    raw["method"] = m.name
-    raw["h"] = h
+    fields: dict[str, Any] = raw  # type: ignore[assignment]  # (adopted as it is: see rkarm._raw)
+    fields["method"] = m.name
+    fields["h"] = h
     res = _new_object(OdeResult)
-    res.__dict__ = raw
+    res.__dict__ = fields
     if raw["extra"]["mean_fallbacks"]:
         _warn_fallbacks(res)
     return res

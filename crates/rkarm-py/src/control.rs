@@ -2,7 +2,7 @@
 //! in Rust (GIL released), as a built-in system for `solve_ivp`, and the
 //! per-joint metrics of a recorded run.
 
-use crate::errors::{guarded, interrupted_error, rkarm_error, to_py};
+use crate::errors::{guarded, interrupted_error, rkarm_error, to_py, Throttle};
 use crate::methods::CoreMethod;
 use crate::models::CorePlanarChain;
 use crate::solve::{controller_from, late_signal, poll_signals, states};
@@ -200,7 +200,7 @@ impl CoreClosedLoop {
 /// [`Reporter::EVERY`]; the first exception it raises stops the run.
 struct Reporter {
     callback: Py<PyAny>,
-    last: Option<std::time::Instant>,
+    pace: Throttle,
     error: Option<PyErr>,
 }
 
@@ -208,15 +208,14 @@ impl Reporter {
     const EVERY: std::time::Duration = std::time::Duration::from_millis(100);
 
     fn new(callback: Py<PyAny>) -> Reporter {
-        Reporter { callback, last: None, error: None }
+        Reporter { callback, pace: Throttle::new(Self::EVERY, false), error: None }
     }
 
     /// false: the callback raised (the run stops, the error is kept).
     fn report(&mut self, t: f64) -> bool {
-        if self.last.is_some_and(|l| l.elapsed() < Self::EVERY) {
+        if !self.pace.due() {
             return true;
         }
-        self.last = Some(std::time::Instant::now());
         Python::attach(|py| match self.callback.bind(py).call1((t,)) {
             Ok(_) => true,
             Err(e) => {

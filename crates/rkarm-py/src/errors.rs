@@ -54,12 +54,35 @@ pub fn guarded<T>(py: Python<'_>, f: impl FnOnce() -> PyResult<T>) -> PyResult<T
     }
 }
 
+/// At most once every `every`: the pace of work that re-acquires the GIL
+/// from inside a long run (signal polls, progress callbacks).
+pub struct Throttle {
+    every: std::time::Duration,
+    last: Option<std::time::Instant>,
+}
+
+impl Throttle {
+    /// Due first after `every` (`started`), or at once.
+    pub fn new(every: std::time::Duration, started: bool) -> Throttle {
+        Throttle { every, last: started.then(std::time::Instant::now) }
+    }
+
+    /// Whether `every` has passed since it was last due (and if so, it is due now).
+    pub fn due(&mut self) -> bool {
+        if self.last.is_some_and(|l| l.elapsed() < self.every) {
+            return false;
+        }
+        self.last = Some(std::time::Instant::now());
+        true
+    }
+}
+
 /// A cancellation hook for long computations of the core run without the GIL
 /// (the exact order conditions): every `EVERY` it re-acquires the GIL and
 /// runs Python's signal handlers, and keeps the error they raise (Ctrl-C:
 /// KeyboardInterrupt) so that the caller can re-raise it as `Interrupted`.
 pub struct SignalPoll {
-    last: std::sync::Mutex<std::time::Instant>,
+    pace: std::sync::Mutex<Throttle>,
     error: std::sync::Mutex<Option<PyErr>>,
 }
 
@@ -67,7 +90,8 @@ impl SignalPoll {
     const EVERY: std::time::Duration = std::time::Duration::from_millis(20);
 
     pub fn new() -> Self {
-        SignalPoll { last: std::sync::Mutex::new(std::time::Instant::now()), error: std::sync::Mutex::new(None) }
+        let pace = Throttle::new(Self::EVERY, true);
+        SignalPoll { pace: std::sync::Mutex::new(pace), error: std::sync::Mutex::new(None) }
     }
 
     /// `true`: stop (a signal handler raised).
@@ -76,11 +100,9 @@ impl SignalPoll {
         if error.is_some() {
             return true;
         }
-        let mut last = self.last.lock().unwrap_or_else(|e| e.into_inner());
-        if last.elapsed() < Self::EVERY {
+        if !self.pace.lock().unwrap_or_else(|e| e.into_inner()).due() {
             return false;
         }
-        *last = std::time::Instant::now();
         if let Err(e) = Python::attach(|py| py.check_signals()) {
             *error = Some(e);
             return true;

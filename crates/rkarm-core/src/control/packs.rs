@@ -48,7 +48,12 @@ pub(crate) const AVX2_PACK: usize = 12;
 
 /// How many runs this processor steps together (0: packs are not used).
 pub(crate) fn lane_width() -> usize {
-    [AVX512_PACK, AVX2_PACK].into_iter().find(|&w| supported(w)).unwrap_or(0)
+    supported_widths().next().unwrap_or(0)
+}
+
+/// The pack widths this processor runs, widest first.
+pub(crate) fn supported_widths() -> impl Iterator<Item = usize> {
+    [AVX512_PACK, AVX2_PACK].into_iter().filter(|&w| supported(w))
 }
 
 /// Whether this processor runs packs of `width` (the instructions its kernel is compiled for).

@@ -201,11 +201,17 @@ fn every_law_on_another_arm_is_its_one_link_runs() {
 /// equals its runs one by one, bit for bit.
 #[test]
 fn packs_of_another_arm_equal_their_runs() {
-    let width = packs::lane_width();
-    if width == 0 {
+    if packs::lane_width() == 0 {
         eprintln!("no SIMD pack kernel on this processor: packs are not used, nothing to compare");
         return;
     }
+    // every pack width this processor has (AVX-512's and AVX2's kernels on an AVX-512 machine)
+    for width in packs::supported_widths() {
+        packs_of_pendula_equal_their_runs(width);
+    }
+}
+
+fn packs_of_pendula_equal_their_runs(width: usize) {
     let stepping = Stepping::Fixed { h: 0.01 };
     let opts = BatchOptions { span: (0.0, 1.0), stepping: &stepping, t_eval: None, threads: 1 };
     let scheme = rk4();
@@ -222,7 +228,7 @@ fn packs_of_another_arm_equal_their_runs() {
         let u0s = vec![u0(&[0, 1, 2]); width];
         let abort = AtomicBool::new(false);
         let packed = packs::run_pack_at(width, &plan, &loops, &u0s, &abort);
-        let packed = packed.unwrap_or_else(|| panic!("law {kind}: no pack"));
+        let packed = packed.unwrap_or_else(|| panic!("law {kind}: no pack of {width}"));
         let batch = simulate_batch(&rk4(), &loops, &u0s, &opts, &abort, &AtomicUsize::new(0)).unwrap();
         for (r, sys) in loops.iter().enumerate() {
             let mut one = sys.clone();

@@ -282,7 +282,7 @@ fn packs_equal_their_runs(links: usize, runs: usize) {
             let plan = packs::PackPlan::new(&scheme, &opts).expect("a fixed-step tableau packs");
             let mut results = vec![simulate_batch(&scheme, &loops, &u0s, &opts, &abort, &AtomicUsize::new(0)).unwrap()];
             // every pack width this processor has (AVX-512's and AVX2's kernels on an AVX-512 machine)
-            for w in [packs::AVX512_PACK, packs::AVX2_PACK].into_iter().filter(|&w| packs::supported(w)) {
+            for w in packs::supported_widths() {
                 let runs = runs.min(w);
                 let packed = packs::run_pack_at(w, &plan, &loops[..runs], &u0s[..runs], &abort);
                 if !(kind == 0 && limited) {

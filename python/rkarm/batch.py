@@ -29,12 +29,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from ._checks import shown
+from ._schema import fits
 from .control import LAW_SPECS
 from .errors import Interrupted, InvalidArgumentError
 from .methods import Method
 from .methods import method as find_method
 from .scenarios import Scenario, ScenarioError
-from .scenarios.schema import fits
 from .simulation import METRIC_NAMES, adaptive_spec, scenario_stepping
 
 __all__ = ["BatchResult", "simulate_batch"]

@@ -7,12 +7,8 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+from .._schema import dotted_key
 from ..errors import RkarmError
-
-
-def dotted_key(table: str, key: str) -> str:
-    """The dotted name of ``key`` in ``table`` ("" for the top level)."""
-    return f"{table}.{key}" if table else key
 
 
 def parse_toml(text: str, p: Path | str, error: type[RkarmError]) -> dict[str, Any]:

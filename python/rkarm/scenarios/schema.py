@@ -7,10 +7,10 @@ import math
 from typing import Any
 
 from .._checks import shown
+from .._schema import Schema, check_table
 from ..control import LAW_SPECS
 from ..errors import InvalidArgumentError, UnknownMethodError
 from ..methods import method
-from .files import dotted_key
 
 #: Every gain of every law (``controller.<gain>``), from the core's law registry.
 GAIN_KEYS: tuple[str, ...] = tuple(dict.fromkeys(g.name for spec in LAW_SPECS.values() for g in spec.gains))
@@ -35,8 +35,8 @@ def _fail(where: str, key: str, text: str) -> ScenarioError:
     return ScenarioError(f"{where}: key '{key}' {text}", key)
 
 
-# key -> (expected form, required); tables are checked one by one
-_SCHEMA: dict[str, dict[str, tuple[str, bool]]] = {
+# key -> (expected form, required); tables are checked one by one (rkarm._schema)
+_SCHEMA: Schema = {
     "": {
         "name": ("str", True),
         "title": ("str", False),
@@ -77,7 +77,7 @@ _SCHEMA: dict[str, dict[str, tuple[str, bool]]] = {
 }
 
 #: ``kind = "reduced-arm"``: the papers' linear model (rkarm.models.LinearArm), no controller.
-_REDUCED_SCHEMA: dict[str, dict[str, tuple[str, bool]]] = {
+_REDUCED_SCHEMA: Schema = {
     "": {
         "name": ("str", True),
         "kind": ("str", True),
@@ -95,52 +95,9 @@ _REDUCED_SCHEMA: dict[str, dict[str, tuple[str, bool]]] = {
     "outputs": _SCHEMA["outputs"],
 }
 
-_FORMS = {
-    "str": "a string",
-    "table": "a table ([section])",
-    "vector": "a list of numbers",
-    "gains": "a number or a list of numbers (one per joint)",
-    "number": "a number",
-    "bool": "true or false",
-}
 
-
-def _is_number(v: Any) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool)
-
-
-def fits(form: str, v: Any) -> bool:
-    if form == "str":
-        return isinstance(v, str)
-    if form == "table":
-        return isinstance(v, dict)
-    if form == "bool":
-        return isinstance(v, bool)
-    if form == "number":
-        return _is_number(v)
-    if form == "vector":
-        return isinstance(v, list) and all(_is_number(x) for x in v)
-    if form == "gains":
-        return _is_number(v) or (isinstance(v, list) and all(_is_number(x) for x in v))
-    raise AssertionError(form)
-
-
-def _check_table(
-    where: str, table: str, data: dict[str, Any], schemas: dict[str, dict[str, tuple[str, bool]]] = _SCHEMA
-) -> None:
-    schema = schemas[table]
-    for key in data:
-        if key not in schema:
-            known, full = ", ".join(sorted(schema)), dotted_key(table, key)
-            raise ScenarioError(f"{where}: unknown key '{full}'; the keys of this table are: {known}", full)
-    for key, (form, required) in schema.items():
-        full = dotted_key(table, key)
-        if key not in data:
-            if required:
-                raise ScenarioError(f"{where}: missing key '{full}' ({_FORMS[form]})", table or None)
-            continue
-        if not fits(form, data[key]):
-            raise _fail(where, full, f"must be {_FORMS[form]}, got {shown(data[key])}")
+def _check_table(where: str, table: str, data: dict[str, Any], schemas: Schema = _SCHEMA) -> None:
+    check_table(where, table, data, schemas[table], ScenarioError)
 
 
 def _finite(x: Any) -> bool:

@@ -11,10 +11,11 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from .._schema import is_number
 from ..errors import RkarmError
 from .chunks import _chunk_path, _job, _run_chunk
 from .result import SweepResult
-from .spec import Sweep, SweepError, _is_number
+from .spec import Sweep, SweepError
 
 if TYPE_CHECKING:
     pass
@@ -100,7 +101,7 @@ def _dask_connect_timeout(value: float | None) -> float:
             value = float(env)
         except ValueError:
             value = math.nan
-    if not (_is_number(value) and math.isfinite(value) and value > 0):
+    if not (is_number(value) and math.isfinite(value) and value > 0):
         shown = os.environ.get("RKARM_DASK_TIMEOUT") if where == "RKARM_DASK_TIMEOUT" else value
         raise InvalidArgumentError(f"{where} must be a number of seconds > 0 (e.g. 5), got {shown!r}")
     return float(value)

@@ -7,11 +7,12 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from .._schema import is_integer
 from ..errors import Interrupted
 from .chunks import _chunk_ok, _chunk_path, _job, _prepare, _run_chunk
 from .cluster import _check_scheduler, _dask_connect_timeout, _run_dask
 from .result import SweepResult
-from .spec import Sweep, SweepError, _is_int, _require_pyarrow, load_sweep
+from .spec import Sweep, SweepError, _require_pyarrow, load_sweep
 
 if TYPE_CHECKING:
     pass
@@ -109,7 +110,7 @@ def run_sweep(
         raise SweepError("run_sweep: give a scheduler address or local_cluster=True, not both")
     if scheduler is not None and workers is not None:
         raise SweepError("run_sweep: workers applies to local runs and local clusters; a scheduler has its workers")
-    if workers is not None and (not _is_int(workers) or workers < 1):
+    if workers is not None and (not is_integer(workers) or workers < 1):
         raise SweepError(f"run_sweep: workers must be an integer >= 1, got {workers!r}")
     _require_pyarrow()
     timeout = _dask_connect_timeout(connect_timeout) if scheduler is not None or connect_timeout is not None else 0.0

@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from .._checks import shown
 from .._files import read_toml_text
+from .._schema import Schema, check_table, is_integer, is_number
 from ..errors import RkarmError
 from ..scenarios import Scenario, ScenarioError, load_scenario, parse_toml
 from ..scenarios import names as scenario_names
@@ -40,14 +41,41 @@ DEFAULT_CHUNK_SIZE = 200
 #: for two parameters) is refused at load instead of starting 10^12 runs.
 MAX_RUNS = 1_000_000
 
-_TOP_KEYS = (
-    "name", "title", "base", "seed", "combine", "chunk_size", "max_runs", "overrides", "parameter", "record", "summary",
-)  # fmt: skip
-_PARAMETER_KEYS = ("key", "values", "grid", "random", "broadcast", "joint")
-_GRID_KEYS = ("start", "stop", "num")
+# The sweep file's tables (rkarm._schema): key -> (form, required). The values' rules follow in the code.
+_SCHEMA: Schema = {
+    "": {
+        "name": ("str", False),
+        "title": ("str", False),
+        "base": ("str", False),  # required: _load_base says what it may be
+        "seed": ("integer", False),
+        "combine": ("str", False),
+        "chunk_size": ("integer", False),
+        "max_runs": ("integer", False),
+        "overrides": ("table", False),
+        "parameter": ("tables", True),
+        "record": ("table", False),
+        "summary": ("table", False),
+    },
+    "parameter": {
+        "key": ("str", True),
+        "values": ("list", False),
+        "grid": ("table", False),
+        "random": ("table", False),
+        "broadcast": ("bool", False),
+        "joint": ("integer", False),
+    },
+    "grid": {"start": ("number", True), "stop": ("number", True), "num": ("integer", True)},
+    "record": {"metrics": ("list", False), "t_eval": ("any", False)},
+    "summary": {
+        "metric": ("str", False),
+        "joint": ("integer", False),
+        "peak_torque_below": ("number", False),
+        "top": ("integer", False),
+        "heatmap": ("list", False),
+    },
+}
+# a random parameter's keys depend on its distribution
 _RANDOM_KEYS = {"uniform": ("low", "high"), "loguniform": ("low", "high"), "normal": ("mean", "std")}
-_RECORD_KEYS = ("metrics", "t_eval")
-_SUMMARY_KEYS = ("metric", "joint", "peak_torque_below", "top", "heatmap")
 # keys describing a scenario that do not change its results (left out of the sweep's hash)
 _DESCRIPTIVE = ("name", "title", "source", "notes", "outputs")
 
@@ -63,14 +91,6 @@ def _require_pyarrow() -> Any:
     except ImportError:
         raise ImportError("sweeps write Parquet and need pyarrow: pip install 'rkarm[sweep]'") from None
     return pyarrow
-
-
-def _is_number(v: Any) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool)
-
-
-def _is_int(v: Any) -> bool:
-    return isinstance(v, int) and not isinstance(v, bool)
 
 
 def _flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -90,20 +110,21 @@ def _linspace(where: str, key: str, spec: Any, limit: int | None = None) -> list
     ``limit``, checked before the numbers are made)."""
     if not isinstance(spec, dict):
         raise SweepError(f"{where}: key '{key}' must be a table {{start = ..., stop = ..., num = ...}}, got {spec!r}")
-    for k in spec:
-        if k not in _GRID_KEYS:
-            raise SweepError(f"{where}: unknown key '{key}.{k}'; the keys of this table are: {', '.join(_GRID_KEYS)}")
-    for k in _GRID_KEYS:
-        if k not in spec:
-            raise SweepError(f"{where}: missing key '{key}.{k}'")
+    _check_table(where, key, spec, "a grid", schema="grid")
     start, stop, num = spec["start"], spec["stop"], spec["num"]
     for k, v in (("start", start), ("stop", stop)):
-        if not (_is_number(v) and math.isfinite(v)):
+        if not math.isfinite(v):
             raise SweepError(f"{where}: key '{key}.{k}' must be a finite number, got {v!r}")
-    if not _is_int(num) or num < 1:
+    if num < 1:
         raise SweepError(f"{where}: key '{key}.num' must be an integer >= 1, got {num!r}")
     _check_count(where, f"{key}.num", num, limit)
     return [float(x) for x in np.linspace(float(start), float(stop), int(num))]
+
+
+def _check_table(where: str, table: str, data: dict[str, Any], what: str, schema: str | None = None) -> None:
+    """The keys of one of the sweep file's tables (``schema``: its entry in the schema, default ``table``)."""
+    keys = _SCHEMA[table if schema is None else schema]
+    check_table(where, table, data, keys, lambda message, _key: SweepError(message), what)
 
 
 def _check_count(where: str, key: str, count: int, limit: int | None) -> None:
@@ -268,7 +289,7 @@ def _lookup(data: dict[str, Any], dotted: str) -> Any:
 
 def _per_joint(base: Scenario, key: str, n: int) -> list[Any]:
     v = _lookup(base.data, key)
-    if _is_number(v):
+    if is_number(v):
         return [v] * n
     if isinstance(v, list):
         return list(v)
@@ -328,20 +349,13 @@ def sweep_from_dict(
     root_dir = Path(root) if root is not None else Path.cwd()
     if not isinstance(data, dict):
         raise SweepError(f"{where}: a sweep must be a table of keys (a dict), got {type(data).__name__}")
-    for key in data:
-        if key not in _TOP_KEYS:
-            raise SweepError(f"{where}: unknown key '{key}'; the keys of a sweep file are: {', '.join(_TOP_KEYS)}")
+    _check_table(where, "", data, "a sweep file")
     name = data.get("name", default_name)
-    if not isinstance(name, str) or not name or "/" in name:
+    if not name or "/" in name:
         raise SweepError(f"{where}: key 'name' must be a non-empty string without '/', got {name!r}")
     title = data.get("title", "")
-    if not isinstance(title, str):
-        raise SweepError(f"{where}: key 'title' must be a string, got {title!r}")
     base = _load_base(where, data, root_dir)
-    overrides = data.get("overrides", {})
-    if not isinstance(overrides, dict):
-        raise SweepError(f"{where}: key 'overrides' must be a table of dotted scenario keys ([overrides])")
-    flat = _flatten(overrides)
+    flat = _flatten(data.get("overrides", {}))
     if flat:
         try:
             base = base.with_overrides(flat)
@@ -351,17 +365,15 @@ def sweep_from_dict(
     if combine not in ("grid", "zip"):
         raise SweepError(f'{where}: key \'combine\' must be "grid" (Cartesian product) or "zip", got {combine!r}')
     chunk_size = data.get("chunk_size", DEFAULT_CHUNK_SIZE)
-    if not _is_int(chunk_size) or chunk_size < 1:
+    if chunk_size < 1:
         raise SweepError(f"{where}: key 'chunk_size' must be an integer >= 1 (runs per task), got {chunk_size!r}")
     seed = data.get("seed")
-    if seed is not None and (not _is_int(seed) or seed < 0):
+    if seed is not None and seed < 0:
         raise SweepError(f"{where}: key 'seed' must be an integer >= 0, got {seed!r}")
     max_runs = data.get("max_runs", MAX_RUNS)
-    if not _is_int(max_runs) or max_runs < 1:
+    if max_runs < 1:
         raise SweepError(f"{where}: key 'max_runs' must be an integer >= 1 (default {MAX_RUNS}), got {max_runs!r}")
-    entries = data.get("parameter")
-    if not isinstance(entries, list) or not entries or not all(isinstance(e, dict) for e in entries):
-        raise SweepError(f"{where}: key 'parameter' must be one or more [[parameter]] tables, got {shown(entries)}")
+    entries = data["parameter"]
     _check_declared_runs(where, entries, combine, max_runs)
     parameters = [_parameter(where, i, e, base, seed, max_runs) for i, e in enumerate(entries)]
     _check_parameter_set(where, parameters)
@@ -394,7 +406,7 @@ def _load_base(where: str, data: dict[str, Any], root: Path) -> Scenario:
     if "base" not in data:
         raise SweepError(f"{where}: missing key 'base' (a shipped scenario name or a scenario file)")
     base = data["base"]
-    if not isinstance(base, str) or not base:
+    if not base:
         raise SweepError(f"{where}: key 'base' must be a scenario name or a path (a string), got {base!r}")
     candidate = root / base
     try:
@@ -420,7 +432,7 @@ def _declared_count(entry: dict[str, Any]) -> int | None:
     if isinstance(source, list):
         return len(source)
     count: Any = source.get("num", source.get("count")) if isinstance(source, dict) else None
-    return int(count) if _is_int(count) and count >= 1 else None
+    return int(count) if is_integer(count) and count >= 1 else None
 
 
 def _check_declared_runs(where: str, entries: list[dict[str, Any]], combine: str, max_runs: int) -> None:
@@ -444,11 +456,9 @@ def _parameter(
 ) -> Parameter:
     key = entry.get("key")
     at = f"{where}: parameter {i + 1}" + (f" ({key})" if isinstance(key, str) else "")
-    for k in entry:
-        if k not in _PARAMETER_KEYS:
-            raise SweepError(f"{at}: unknown key '{k}'; the keys of a [[parameter]] are: {', '.join(_PARAMETER_KEYS)}")
     if not isinstance(key, str) or not key:
         raise SweepError(f"{at}: missing key 'key' (a dotted scenario key such as \"controller.kp\")")
+    _check_table(at, "", entry, "a [[parameter]]", schema="parameter")
     if key.split(".")[0] == "simulation":
         raise SweepError(
             f"{at}: key 'key': {key!r} cannot be swept: the simulation settings (method, step, time span) are "
@@ -460,25 +470,21 @@ def _parameter(
     source = sources[0]
     if source == "values":
         values = entry["values"]
-        if not isinstance(values, list) or not values:
-            raise SweepError(f"{at}: key 'values' must be a non-empty list, got {shown(values)}")
         _check_count(at, "values", len(values), max_runs)
     elif source == "grid":
         values = _linspace(at, "grid", entry["grid"], max_runs)
     else:
         values = _random(at, entry["random"], seed, i, max_runs)
     broadcast = entry.get("broadcast", False)
-    if not isinstance(broadcast, bool):
-        raise SweepError(f"{at}: key 'broadcast' must be true or false, got {broadcast!r}")
     joint = entry.get("joint")
     n = base.n
-    if joint is not None and (not _is_int(joint) or not 1 <= joint <= n):
+    if joint is not None and not 1 <= joint <= n:
         raise SweepError(f"{at}: key 'joint' must be an integer from 1 to {n} (the arm's links), got {joint!r}")
     if joint is not None and broadcast:
         raise SweepError(f"{at}: keys 'joint' and 'broadcast' exclude each other")
     current = _lookup(base.data, key)
     if broadcast or joint is not None:
-        bad = [v for v in values if not _is_number(v)]
+        bad = [v for v in values if not is_number(v)]
         if bad:
             what = "broadcast = true" if broadcast else "joint"
             raise SweepError(f"{at}: key '{source}': with {what} every value must be a number, got {bad[0]!r}")
@@ -487,7 +493,7 @@ def _parameter(
                 f"{at}: key 'joint': the base scenario has no value of '{key}' to keep for the other joints; "
                 "set one in [overrides]"
             )
-    elif isinstance(current, list) and any(_is_number(v) for v in values) and key.split(".")[-1] not in _GAINS:
+    elif isinstance(current, list) and any(is_number(v) for v in values) and key.split(".")[-1] not in _GAINS:
         raise SweepError(
             f"{at}: key '{source}': '{key}' is a list with one entry per joint; give lists of {n} numbers, or "
             "numbers with broadcast = true (all joints) or joint = N (one joint)"
@@ -524,12 +530,12 @@ def _random(at: str, spec: Any, seed: int | None, index: int, max_runs: int | No
         if k not in spec:
             raise SweepError(f"{at}: missing key 'random.{k}' (distribution {dist!r} needs {', '.join(allowed[1:])})")
     count = spec["count"]
-    if not _is_int(count) or count < 1:
+    if not is_integer(count) or count < 1:
         raise SweepError(f"{at}: key 'random.count' must be an integer >= 1, got {count!r}")
     _check_count(at, "random.count", count, max_runs)
     a, b = spec[needed[0]], spec[needed[1]]
     for k, v in ((needed[0], a), (needed[1], b)):
-        if not (_is_number(v) and math.isfinite(v)):
+        if not (is_number(v) and math.isfinite(v)):
             raise SweepError(f"{at}: key 'random.{k}' must be a finite number, got {v!r}")
     if dist in ("uniform", "loguniform") and not a < b:
         raise SweepError(f"{at}: keys 'random.low' and 'random.high' need low < high, got {a} and {b}")
@@ -565,14 +571,8 @@ def _check_parameter_set(where: str, parameters: list[Parameter]) -> None:
 
 
 def _record(where: str, record: Any, base: Scenario) -> tuple[tuple[str, ...], list[float] | None]:
-    if not isinstance(record, dict):
-        raise SweepError(f"{where}: key 'record' must be a table ([record])")
-    for k in record:
-        if k not in _RECORD_KEYS:
-            raise SweepError(f"{where}: unknown key 'record.{k}'; the keys of [record] are: {', '.join(_RECORD_KEYS)}")
+    _check_table(where, "record", record, "[record]")
     metrics = record.get("metrics", list(METRIC_NAMES))
-    if not isinstance(metrics, list) or not metrics:
-        raise SweepError(f"{where}: key 'record.metrics' must be a non-empty list of metric names")
     for m in metrics:
         if m not in METRIC_NAMES:
             raise SweepError(f"{where}: key 'record.metrics': unknown metric {m!r}; the metrics are: "
@@ -582,7 +582,7 @@ def _record(where: str, record: Any, base: Scenario) -> tuple[tuple[str, ...], l
     if "t_eval" in record:
         spec = record["t_eval"]
         if isinstance(spec, list):
-            if not spec or not all(_is_number(x) and math.isfinite(x) for x in spec):
+            if not spec or not all(is_number(x) and math.isfinite(x) for x in spec):
                 raise SweepError(
                     f"{where}: key 'record.t_eval' must be a list of finite numbers or {{start, stop, num}}"
                 )
@@ -600,28 +600,22 @@ def _record(where: str, record: Any, base: Scenario) -> tuple[tuple[str, ...], l
 def _summary_options(
     where: str, summary: Any, parameters: list[Parameter], metrics: tuple[str, ...], n: int
 ) -> dict[str, Any]:
-    if not isinstance(summary, dict):
-        raise SweepError(f"{where}: key 'summary' must be a table ([summary])")
-    for k in summary:
-        if k not in _SUMMARY_KEYS:
-            raise SweepError(
-                f"{where}: unknown key 'summary.{k}'; the keys of [summary] are: {', '.join(_SUMMARY_KEYS)}"
-            )
+    _check_table(where, "summary", summary, "[summary]")
     out = dict(summary)
     metric = out.setdefault("metric", "settling_time" if "settling_time" in metrics else metrics[0])
     if metric not in metrics:
         raise SweepError(f"{where}: key 'summary.metric': {metric!r} is not recorded (record.metrics: {list(metrics)})")
     joint = out.get("joint")
-    if joint is not None and (not _is_int(joint) or not 1 <= joint <= n):
+    if joint is not None and not 1 <= joint <= n:
         raise SweepError(f"{where}: key 'summary.joint' must be an integer from 1 to {n}, got {joint!r}")
     limit = out.get("peak_torque_below")
     if limit is not None:
-        if not _is_number(limit) or not limit > 0:
+        if not limit > 0:
             raise SweepError(f"{where}: key 'summary.peak_torque_below' must be a number > 0, got {limit!r}")
         if "peak_torque" not in metrics:
             raise SweepError(f"{where}: key 'summary.peak_torque_below' needs 'peak_torque' in record.metrics")
     top = out.setdefault("top", 10)
-    if not _is_int(top) or top < 1:
+    if top < 1:
         raise SweepError(f"{where}: key 'summary.top' must be an integer >= 1, got {top!r}")
     labels = [p.label for p in parameters]
     if "heatmap" in out:

@@ -230,7 +230,15 @@ broadcast = true
 @pytest.mark.parametrize(
     ("text", "match"),
     [
-        (GOOD + "chunksize = 3\n", r"unknown key 'chunksize'"),
+        (GOOD + "chunksize = 3\n", r"parameter 1 \(controller.kp\): unknown key 'chunksize'"),
+        ("chunksize = 3\n" + GOOD, r"unknown key 'chunksize'; the keys of a sweep file are: base, chunk_size"),
+        # the forms of the schema (rkarm._schema), each named with its dotted key
+        ("chunk_size = 1.5\n" + GOOD, r"key 'chunk_size' must be an integer, got 1.5"),
+        ("record = 3\n" + GOOD, r"key 'record' must be a table"),
+        (GOOD.replace("values = [10.0, 20.0]", "grid = {start = 1.0, stop = 2.0}"), r"missing key 'grid.num'"),
+        (GOOD.replace("broadcast = true", 'broadcast = "yes"'), r"key 'broadcast' must be true or false"),
+        (GOOD + '[summary]\ntop = "x"\n', r"key 'summary.top' must be an integer"),
+        (GOOD.replace('base = "baccouch2024-6.1"', "title = 3"), r"key 'title' must be a string"),
         (GOOD.replace("values =", "vals ="), r"parameter 1 \(controller.kp\): unknown key 'vals'"),
         (GOOD.replace("controller.kp", "controller.kq"), r"unknown key 'controller.kq'"),
         (

@@ -255,5 +255,7 @@ def test_the_cores_result_dict_is_the_declared_typeddict(kind):
         )
         assert raw["sol"] is not None and raw["t_events"] is not None
     assert set(raw) == set(hints)
+    # and the declaration is OdeResult's fields but the two solve_ivp adds
+    assert set(hints) | {"method", "h"} == set(rkarm.OdeResult.__dataclass_fields__)
     for key, annotation in hints.items():
         assert _fits(raw[key], annotation), f"{key}: {raw[key]!r} is not {annotation}"

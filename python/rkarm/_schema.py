@@ -16,8 +16,12 @@ from ._checks import shown
 #: The forms a key's value may take.
 Form = Literal["str", "table", "tables", "vector", "gains", "number", "integer", "bool", "list", "any"]
 
-#: table (dotted; "" for the top level) -> key -> (form, required).
-Schema = dict[str, dict[str, tuple[Form, bool]]]
+#: A key's declaration: (form, required), or (form, required, what the messages call the value
+#: when the form's own wording says too little).
+KeySpec = tuple[Form, bool] | tuple[Form, bool, str]
+
+#: table (dotted; "" for the top level) -> key -> its declaration.
+Schema = dict[str, dict[str, KeySpec]]
 
 #: Each form as the messages say it.
 FORMS: dict[Form, str] = {
@@ -81,7 +85,7 @@ def check_table(
     where: str,
     table: str,
     data: dict[str, Any],
-    keys: dict[str, tuple[Form, bool]],
+    keys: dict[str, KeySpec],
     error: ErrorFactory,
     what: str = "this table",
 ) -> None:
@@ -92,11 +96,12 @@ def check_table(
         if key not in keys:
             full = dotted_key(table, key)
             raise error(f"{where}: unknown key '{full}'; the keys of {what} are: {', '.join(sorted(keys))}", full)
-    for key, (form, required) in keys.items():
+    for key, spec in keys.items():
+        form, required, what_value = spec[0], spec[1], (spec[2] if len(spec) == 3 else FORMS[spec[0]])
         full = dotted_key(table, key)
         if key not in data:
             if required:
-                raise error(f"{where}: missing key '{full}' ({FORMS[form]})", table or None)
+                raise error(f"{where}: missing key '{full}' ({what_value})", table or None)
             continue
         if not fits(form, data[key]):
-            raise error(f"{where}: key '{full}' must be {FORMS[form]}, got {shown(data[key])}", full)
+            raise error(f"{where}: key '{full}' must be {what_value}, got {shown(data[key])}", full)

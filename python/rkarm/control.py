@@ -296,7 +296,7 @@ class Controller:
         ``theta0`` is needed only by a quintic path without a ``start``."""
         if self.period is not None:
             raise InvalidArgumentError("period: a sampled controller is not an ODE; use rkarm.simulate for it")
-        return ClosedLoopSystem(self._core_loop(chain, theta0))
+        return ClosedLoopSystem(self._core_loop(check_arm("Controller.system: arm", chain), theta0))
 
     def _named_gains(self, n: int) -> dict[str, list[float]]:
         """The law's gain vectors under the registry's names (those left out stay out: the core fills zeros)."""

@@ -83,9 +83,10 @@ def check_arm(where: str, arm: object) -> ArmModel:
     :class:`rkarm.errors.InvalidArgumentError` saying what is missing."""
     if not isinstance(arm, ArmModel):
         missing = [m for m in _MEMBERS if not hasattr(arm, m)]
+        lacks = f"it lacks {', '.join(missing)}" if missing else f"it does not have all of {', '.join(_MEMBERS)}"
         raise InvalidArgumentError(
-            f"{where}: {type(arm).__name__} is not an arm model (rkarm.models.ArmModel); it lacks "
-            f"{', '.join(missing)}. Give a rkarm.models.PlanarChain or another arm model"
+            f"{where}: {type(arm).__name__} is not an arm model (rkarm.models.ArmModel); {lacks}. "
+            "Give a rkarm.models.PlanarChain or another arm model"
         )
     if not isinstance(arm._core, CORE_ARMS):
         kinds = ", ".join(k.__name__ for k in CORE_ARMS)

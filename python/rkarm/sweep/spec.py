@@ -46,18 +46,18 @@ _SCHEMA: Schema = {
     "": {
         "name": ("str", False),
         "title": ("str", False),
-        "base": ("str", False),  # required: _load_base says what it may be
+        "base": ("str", False, "a scenario name or a path (a string)"),  # required: _load_base says what it may be
         "seed": ("integer", False),
         "combine": ("str", False),
         "chunk_size": ("integer", False),
         "max_runs": ("integer", False),
-        "overrides": ("table", False),
-        "parameter": ("tables", True),
-        "record": ("table", False),
-        "summary": ("table", False),
+        "overrides": ("table", False, "a table of dotted scenario keys ([overrides])"),
+        "parameter": ("tables", True, "one or more [[parameter]] tables"),
+        "record": ("table", False, "a table ([record])"),
+        "summary": ("table", False, "a table ([summary])"),
     },
     "parameter": {
-        "key": ("str", True),
+        "key": ("str", False, 'a dotted scenario key such as "controller.kp"'),  # required: said in _parameter
         "values": ("list", False),
         "grid": ("table", False),
         "random": ("table", False),
@@ -65,7 +65,10 @@ _SCHEMA: Schema = {
         "joint": ("integer", False),
     },
     "grid": {"start": ("number", True), "stop": ("number", True), "num": ("integer", True)},
-    "record": {"metrics": ("list", False), "t_eval": ("any", False)},
+    "record": {
+        "metrics": ("list", False, "a non-empty list of metric names"),
+        "t_eval": ("any", False),
+    },
     "summary": {
         "metric": ("str", False),
         "joint": ("integer", False),
@@ -456,9 +459,9 @@ def _parameter(
 ) -> Parameter:
     key = entry.get("key")
     at = f"{where}: parameter {i + 1}" + (f" ({key})" if isinstance(key, str) else "")
-    if not isinstance(key, str) or not key:
-        raise SweepError(f"{at}: missing key 'key' (a dotted scenario key such as \"controller.kp\")")
     _check_table(at, "", entry, "a [[parameter]]", schema="parameter")
+    if not key:
+        raise SweepError(f"{at}: missing key 'key' (a dotted scenario key such as \"controller.kp\")")
     if key.split(".")[0] == "simulation":
         raise SweepError(
             f"{at}: key 'key': {key!r} cannot be swept: the simulation settings (method, step, time span) are "

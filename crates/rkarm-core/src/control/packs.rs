@@ -451,7 +451,7 @@ fn step_pack<const N: usize, L: LinkCount, M: ArmModel>(
     let tau_from_first_stage = !tab.fsal && !pack.core.fast_paper_pid;
     let records = PackRecords::new(&pack, plan.picks.clone());
     let mut sys = PackSystem { pack, records, record_next: None };
-    let mut run = FixedRun::new(TableauStepper::new(tab, N * dim), plan.span, &y0, plan.h, vec![]);
+    let mut run = FixedRun::new(TableauStepper::new(tab, N * dim), plan.span, &y0, plan.h, vec![]).ok()?;
     let mut interrupted = false;
     while !run.done() {
         // no requested times: step k ends on grid point k + 1

@@ -181,12 +181,11 @@ impl FixedGrid {
     }
 }
 
-pub(crate) fn validate(t0: f64, t1: f64, h: f64, y0: &[f64], output: &Output) -> Result<f64> {
+pub(crate) fn validate(t0: f64, t1: f64, h: f64, y0: &[f64], output: &Output) -> Result<()> {
     validate_span(t0, t1, y0)?;
     if !(h.is_finite() && h > 0.0) {
         return Err(CoreError::invalid("h", format!("must be a positive finite step, got {h}")));
     }
-    let dir = (t1 - t0).signum();
     if let Output::At(ts) = output {
         validate_t_eval(ts, (t0, t1), SAME_POINT)?;
     }
@@ -209,7 +208,7 @@ pub(crate) fn validate(t0: f64, t1: f64, h: f64, y0: &[f64], output: &Output) ->
             format!("{h} needs {steps:.3e} steps over the span; choose a larger step"),
         ));
     }
-    Ok(dir)
+    Ok(())
 }
 
 /// Refuse a run whose records (t and the state at each output point) would
@@ -262,6 +261,8 @@ pub struct FixedRun<K> {
     /// Two times closer than this are the same point.
     same: f64,
     targets: Vec<f64>,
+    /// The requested times at t0 (indices into the targets).
+    at_start: std::ops::Range<usize>,
     next_target: usize,
     y: Vec<f64>,
     y_new: Vec<f64>,
@@ -279,35 +280,39 @@ pub struct StepFailure {
 }
 
 impl<K: Stepper> FixedRun<K> {
-    /// A run of valid arguments (see `validate`) from (t0, y0) to t1,
-    /// stepping `stepper` with h; `targets` (sorted, in the span) are the
-    /// times to land on.
-    pub fn new(stepper: K, (t0, t1): (f64, f64), y0: &[f64], h: f64, targets: Vec<f64>) -> FixedRun<K> {
+    /// A run from (t0, y0) to t1, stepping `stepper` with h; `targets`
+    /// (sorted in the direction of integration, in the span) are the times
+    /// to land on. Refuses what [`integrate_fixed`] refuses.
+    pub fn new(stepper: K, (t0, t1): (f64, f64), y0: &[f64], h: f64, targets: Vec<f64>) -> Result<FixedRun<K>> {
+        validate(t0, t1, h, y0, &Output::EveryStep)?;
+        validate_t_eval(&targets, (t0, t1), SAME_POINT)?;
         // two times closer than this are the same point; relative to the span
         // as well as to h, so that a step longer than the span does not merge
         // the output times inside it with t0 (on valid steps, h <= span, it is
         // SAME_POINT * h as ever)
         let same = SAME_POINT * h.min((t1 - t0).abs());
-        FixedRun {
+        let mut run = FixedRun {
             stepper,
             grid: FixedGrid::new(t0, t1, h),
             dir: (t1 - t0).signum(),
             same,
             targets,
+            at_start: 0..0,
             next_target: 0,
             y: y0.to_vec(),
             y_new: vec![0.0; y0.len()],
             t: t0,
             k: 0,
             nsteps: 0,
-        }
+        };
+        run.pass_targets_at(t0);
+        run.at_start = 0..run.next_target;
+        Ok(run)
     }
 
-    /// The requested times at t0 (indices into the targets), passed.
-    pub fn targets_at_start(&mut self) -> std::ops::Range<usize> {
-        let start = self.next_target;
-        self.pass_targets_at(self.t);
-        start..self.next_target
+    /// The requested times at t0 (indices into the targets): the state there is y0.
+    pub fn targets_at_start(&self) -> std::ops::Range<usize> {
+        self.at_start.clone()
     }
 
     fn pass_targets_at(&mut self, t: f64) {
@@ -412,7 +417,7 @@ pub fn integrate_fixed<K: Stepper, S: OdeSystem + ?Sized>(
         Output::EveryStep => (true, Vec::new()),
         Output::At(ts) => (false, ts.clone()),
     };
-    let mut run = FixedRun::new(stepper, (t0, t1), y0, h, targets);
+    let mut run = FixedRun::new(stepper, (t0, t1), y0, h, targets)?;
     let mut sol = Solution::new(n, t0);
     let record = |sol: &mut Solution, t: f64, y: &[f64]| {
         sol.t.push(t);
@@ -614,6 +619,22 @@ mod tests {
         .unwrap();
         assert_eq!(at.nsteps, 2);
         assert!((at.y[0] - (-0.5f64).exp()).abs() < 1e-2 && (at.y[1] - (-1.0f64).exp()).abs() < 1e-2);
+    }
+
+    #[test]
+    fn a_fixed_run_refuses_what_integrate_fixed_refuses_and_knows_its_start_targets() {
+        let tab = scheme("RK4");
+        for (h, targets) in [(0.0, vec![]), (f64::NAN, vec![]), (0.1, vec![2.0]), (0.1, vec![0.5, 0.2])] {
+            assert!(FixedRun::new(one(&tab), (0.0, 1.0), &[1.0], h, targets).is_err());
+        }
+        let mut run = FixedRun::new(one(&tab), (0.0, 1.0), &[1.0], 0.1, vec![0.0, 0.0, 0.35]).unwrap();
+        assert_eq!(run.targets_at_start(), 0..2);
+        let reached: Vec<_> =
+            std::iter::from_fn(|| (!run.done()).then(|| run.step(&mut decay()).ok().unwrap())).collect();
+        // the target inside (0.3, 0.4) is a step's end: 10 grid steps and one more
+        assert_eq!((run.nsteps(), run.t()), (11, 1.0));
+        assert_eq!(reached[3], 2..3);
+        assert!(reached.iter().enumerate().all(|(i, r)| i == 3 || r.is_empty()));
     }
 
     #[test]

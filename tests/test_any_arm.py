@@ -137,3 +137,16 @@ def test_what_is_not_an_arm_model_gets_a_clear_error():
     with pytest.raises(InvalidArgumentError, match=r"model \(the arm the controller believes in"):
         PID(target=[0.0, 0.0, 0.0], kp=1, kd=1, model=object())  # type: ignore[arg-type]
     assert check_arm("arm", CHAIN) is CHAIN
+
+
+def test_the_binding_refuses_an_arm_it_has_no_core_model_for():
+    # below check_arm: the binding's own extraction (crates/rkarm-py/src/arms.rs) names the argument
+    from rkarm import _core
+
+    gains = {"kp": [1.0], "kd": [1.0]}
+    with pytest.raises(InvalidArgumentError, match=r"arm: a str is not one of the core's arm models"):
+        _core.CoreClosedLoop("a chain", "pid", gains, [0.0])  # type: ignore[arg-type]
+    chain = PlanarChain([1.0], [1.0])._core
+    with pytest.raises(InvalidArgumentError, match=r"controller.model: a int is not one of the core's arm models"):
+        _core.CoreClosedLoop(chain, "pid", gains, [0.0], model=3)  # type: ignore[arg-type]
+    assert _core.CoreClosedLoop(chain, "pid", gains, [0.0], model=chain).dim == 3

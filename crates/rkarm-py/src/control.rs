@@ -1,10 +1,11 @@
-//! Closed-loop control for Python: a controller on a planar chain, run whole
+//! Closed-loop control for Python: a controller on an arm (any kind of
+//! `crate::arms`), run whole
 //! in Rust (GIL released), as a built-in system for `solve_ivp`, and the
 //! per-joint metrics of a recorded run.
 
+use crate::arms::{with_arm_loop, AnyArm, ArmLoop};
 use crate::errors::{guarded, interrupted_error, rkarm_error, to_py, Throttle};
 use crate::methods::CoreMethod;
-use crate::models::CorePlanarChain;
 use crate::solve::{controller_from, late_signal, poll_signals, states};
 use crate::systems::{Builtin, CoreSystem};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
@@ -12,19 +13,18 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rkarm_core::control::law::GainRule;
 use rkarm_core::control::metrics::joint_metrics;
-use rkarm_core::control::{
-    simulate_limited, BatchOptions, BatchRun, ClosedLoop, Controller, Law, Reference, Stepping, Trajectory,
-};
+use rkarm_core::control::{simulate_limited, BatchOptions, BatchRun, Controller, Law, Reference, Stepping, Trajectory};
 use rkarm_core::integrate::adaptive::AdaptiveOptions;
 use rkarm_core::integrate::driver::Status;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-/// A planar chain under a controller. State [x, theta, theta'] (3n). The
-/// gains are named per law (`kp`, `kd`, `ki`; `lambda`, `k`, `phi` for sliding mode).
+/// An arm (any core arm model with a Python class: `crate::arms`) under a
+/// controller. State [x, theta, theta'] (3n). The gains are named per law
+/// (`kp`, `kd`, `ki`; `lambda`, `k`, `phi` for sliding mode).
 #[pyclass(frozen, module = "rkarm._core")]
 pub struct CoreClosedLoop {
-    inner: ClosedLoop,
+    inner: ArmLoop,
 }
 
 /// (rtol, atol, (safety, beta, fac_min, fac_max), first_step, max_step, max_steps)
@@ -61,29 +61,31 @@ impl CoreClosedLoop {
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
-        chain: PyRef<'_, CorePlanarChain>,
+        chain: &Bound<'_, PyAny>,
         law: &str,
         gains: HashMap<String, Vec<f64>>,
         target: Vec<f64>,
         path: Option<(Vec<f64>, f64, f64)>,
         torque_limit: Option<Vec<f64>>,
         period: Option<f64>,
-        model: Option<PyRef<'_, CorePlanarChain>>,
+        model: Option<&Bound<'_, PyAny>>,
         max_rate: f64,
     ) -> PyResult<Self> {
         guarded(py, || {
+            let plant = AnyArm::extract(chain, "arm")?;
+            let model = model.map(|m| AnyArm::extract(m, "controller.model")).transpose()?;
             let reference = match path {
                 None => Reference::SetPoint(target),
                 Some((from, t0, duration)) => Reference::Quintic { from, to: target, t0, duration },
             };
             let controller = Controller {
-                law: Law::from_gains(law, gains, chain.chain.n()).map_err(|e| to_py(py, e))?,
+                law: Law::from_gains(law, gains, plant.dof()).map_err(|e| to_py(py, e))?,
                 reference,
                 torque_limit,
                 period,
-                model: model.map(|m| m.chain.clone()),
+                model,
             };
-            let inner = ClosedLoop::new(chain.chain.clone(), controller).map_err(|e| to_py(py, e))?;
+            let inner = ArmLoop::new(plant, controller).map_err(|e| to_py(py, e))?;
             Ok(CoreClosedLoop { inner: inner.with_max_rate(max_rate) })
         })
     }
@@ -109,7 +111,7 @@ impl CoreClosedLoop {
                 gains.iter().map(|(name, a)| (name, a.as_array())).collect();
             (0..runs)
                 .map(|r| {
-                    let mut law = self.inner.controller().law.clone();
+                    let mut law = self.inner.law().clone();
                     for (name, a) in &arrays {
                         law.set_gain(name, a.row(r).to_vec()).map_err(|e| to_py(py, e))?;
                     }
@@ -165,16 +167,16 @@ impl CoreClosedLoop {
                     let t_eval = t_eval.as_deref();
                     let mut keep_going =
                         |t| poll_signals(&mut interrupt) && report.as_mut().is_none_or(|r| r.report(t));
-                    simulate_limited(
+                    with_arm_loop!(&mut sys, sys => simulate_limited(
                         &scheme,
-                        &mut sys,
+                        sys,
                         (t0, t1),
                         &u0,
                         &stepping,
                         t_eval,
                         max_output_bytes,
                         &mut keep_going,
-                    )
+                    ))
                 })
                 .map_err(|e| to_py(py, e))?;
             // Ctrl-C while the callback ran reaches us as its exception: an interrupt like any other
@@ -336,8 +338,14 @@ pub fn simulate_batch<'py>(
 ) -> PyResult<Bound<'py, CoreBatch>> {
     guarded(py, || {
         let stepping = stepping_from(py, h, adaptive)?;
-        let systems: Vec<ClosedLoop> = loops.iter().map(|l| l.inner.clone()).collect();
-        let n = systems.first().map_or(0, ClosedLoop::n);
+        // a batch runs one kind of arm (the core's batch is generic over it)
+        let systems: Vec<_> = loops
+            .iter()
+            .map(|l| match &l.inner {
+                ArmLoop::Planar(l) => l.clone(),
+            })
+            .collect();
+        let n = systems.first().map_or(0, |s| s.n());
         if systems.iter().any(|s| s.n() != n) {
             return Err(rkarm_error(py, "ShapeError", "every run of a batch needs the same number of links".into()));
         }

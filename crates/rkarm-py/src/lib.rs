@@ -3,6 +3,7 @@
 //! panic, so that no Rust panic reaches Python.
 
 mod analysis;
+mod arms;
 mod control;
 mod errors;
 mod methods;

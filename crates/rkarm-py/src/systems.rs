@@ -16,8 +16,8 @@ pub enum Builtin {
     Kepler(system::Kepler),
     /// The planar chain under constant torque (`rkarm.models`).
     PlanarArm(Box<crate::models::ArmSystem>),
-    /// The planar chain under a controller, state [x, theta, theta'] (`rkarm.control`).
-    ClosedLoop(Box<rkarm_core::control::ClosedLoop>),
+    /// An arm under a controller, state [x, theta, theta'] (`rkarm.control`).
+    ClosedLoop(Box<crate::arms::ArmLoop>),
 }
 
 impl OdeSystem for Builtin {

@@ -150,3 +150,56 @@ def test_the_binding_refuses_an_arm_it_has_no_core_model_for():
     with pytest.raises(InvalidArgumentError, match=r"controller.model: a int is not one of the core's arm models"):
         _core.CoreClosedLoop(chain, "pid", gains, [0.0], model=3)  # type: ignore[arg-type]
     assert _core.CoreClosedLoop(chain, "pid", gains, [0.0], model=chain).dim == 3
+
+
+# -- scenarios: an arm table is read through its kind (rkarm.scenarios.arms.ARM_KINDS) ----------
+
+
+def _scenario_data(arm: dict[str, Any], model: dict[str, Any] | None = None) -> dict[str, Any]:
+    data = rkarm.load_scenario("baccouch2024-6.1").data
+    data = {**data, "arm": arm, "controller": dict(data["controller"])}
+    data["controller"].pop("model", None)
+    if model is not None:
+        data["controller"]["model"] = model
+    return data
+
+
+def test_a_scenario_reads_its_arm_through_the_kinds_registry(monkeypatch):
+    from rkarm.scenarios import arms
+    from rkarm.scenarios.schema import ScenarioError
+
+    # a second kind, registered in the one place a kind is: n equal links of one mass and length
+    def build(t: dict[str, Any]) -> Any:
+        return ProtocolOnly(PlanarChain([t["mass"]] * t["links"], [t["length"]] * t["links"]))
+
+    uniform = arms.ArmKind(
+        keys={"links": ("integer", True), "mass": ("number", True), "length": ("number", True)},
+        joints=lambda t: t["links"],
+        per_joint=(),
+        check=lambda where, table, t, rules: None,
+        build=build,
+    )
+    monkeypatch.setitem(arms.ARM_KINDS, "uniform", uniform)
+    sc = rkarm.load_scenario(_scenario_data({"kind": "uniform", "links": 3, "mass": 1.0, "length": 1.0}))
+    assert sc.n == 3 and isinstance(sc.chain, ProtocolOnly)
+    # the same arm as a planar table: the same run, bit for bit
+    planar = rkarm.load_scenario(_scenario_data({"masses": [1.0] * 3, "lengths": [1.0] * 3}))
+    a, b = rkarm.simulate(sc, t_span=(0.0, 0.5)), rkarm.simulate(planar, t_span=(0.0, 0.5))
+    np.testing.assert_array_equal(a.theta, b.theta)
+    # the kind's keys are its table's schema, and its joint count is what the other tables must match
+    with pytest.raises(ScenarioError, match=r"unknown key 'arm.masses'; the keys of this table are: kind, length"):
+        rkarm.load_scenario(_scenario_data({"kind": "uniform", "links": 3, "mass": 1.0, "length": 1.0, "masses": []}))
+    with pytest.raises(ScenarioError, match=r"key 'target.theta' has 3 entries; the arm has 2 links"):
+        rkarm.load_scenario(_scenario_data({"kind": "uniform", "links": 2, "mass": 1.0, "length": 1.0}))
+
+
+def test_an_unknown_arm_kind_is_refused_with_the_known_ones():
+    from rkarm.scenarios.schema import ScenarioError
+
+    with pytest.raises(ScenarioError, match=r"key 'arm.kind' must be one of planar \(default planar\), got 'urdf'"):
+        rkarm.load_scenario(_scenario_data({"kind": "urdf", "masses": [1.0] * 3, "lengths": [1.0] * 3}))
+    model = {"kind": 3, "masses": [1.0] * 3, "lengths": [1.0] * 3}
+    with pytest.raises(ScenarioError, match=r"key 'controller.model.kind' must be one of planar"):
+        rkarm.load_scenario(_scenario_data({"masses": [1.0] * 3, "lengths": [1.0] * 3}, model=model))
+    explicit = rkarm.load_scenario(_scenario_data({"kind": "planar", "masses": [1.0] * 3, "lengths": [1.0] * 3}))
+    assert isinstance(explicit.chain, PlanarChain)

@@ -21,6 +21,12 @@ EXAMPLES = ("6.1", "6.2", "6.3", "6.4", "6.5", "6.6")
 ENERGY_T = 3.0
 
 
+def _chain(sc: Scenario) -> PlanarChain:
+    """The paper's arm of a scenario of its examples (planar chains all)."""
+    assert isinstance(sc.chain, PlanarChain), sc.name
+    return sc.chain
+
+
 def mass_matrix_min(chain: PlanarChain, theta: np.ndarray) -> np.ndarray:
     """The inertia matrix as printed: M_qk = sum_{i >= min(k, q)} m_i l_k l_q cos(theta_q - theta_k)."""
     m, ln = chain.masses, chain.lengths
@@ -108,7 +114,7 @@ def build() -> Report:
         vals = {v["name"]: v for v in data["value"] if v["example"] == ex}
         rows = []
         for i in range(sc.n):
-            for letter, arr in (("m", sc.chain.masses), ("l", sc.chain.lengths)):
+            for letter, arr in (("m", _chain(sc).masses), ("l", _chain(sc).lengths)):
                 v = vals.get(f"{letter}{i + 1}")
                 printed = v["printed"] if v else "(not printed)"
                 note = v.get("note", "") if v else ""
@@ -161,7 +167,7 @@ def build() -> Report:
     for ex in EXAMPLES:
         sc = load_scenario(f"baccouch2024-{ex}")
         assert isinstance(sc, Scenario)
-        chk = energy_check(sc.chain, energy_theta0(sc.n))
+        chk = energy_check(_chain(sc), energy_theta0(sc.n))
         first = first or chk
         end = "" if chk["min_ok"] else f" (run stopped at t = {chk['min_t_end']:.3g})"
         stops.append(f"{ex}: {chk['min_message']}")

@@ -14,7 +14,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..control import LAW_SPECS, Controller, Quintic, _from_validated_scenario, controller_for
-from ..models import PlanarChain
+from ..models import ArmModel
+from .arms import arm_kind, build_arm
 from .schema import ScenarioError, validate
 
 _S = TypeVar("_S", bound="_ScenarioFile")
@@ -141,13 +142,14 @@ class Scenario(_ScenarioFile):
     @property
     def n(self) -> int:
         """The number of links (without building the chain)."""
-        return len(self.data["arm"]["masses"])
+        kind = arm_kind(self.data["arm"])
+        assert kind is not None, "the scenario was checked"
+        return kind.joints(self.data["arm"])
 
     @functools.cached_property
-    def chain(self) -> PlanarChain:
-        """The arm (built once per scenario)."""
-        a = self.data["arm"]
-        return PlanarChain(a["masses"], a["lengths"], a.get("gravity", 9.81))
+    def chain(self) -> ArmModel:
+        """The arm, of the kind its table describes (scenarios/arms.py; built once per scenario)."""
+        return build_arm(self.data["arm"])
 
     @property
     def controller(self) -> Controller:
@@ -158,8 +160,7 @@ class Scenario(_ScenarioFile):
             path = Quintic(duration=float(t["duration"]), t0=float(t.get("start", self.t_span[0])))
         model = None
         if "model" in c:
-            mm = c["model"]
-            model = PlanarChain(mm["masses"], mm["lengths"], mm.get("gravity", 9.81))
+            model = build_arm(c["model"])
 
         def vec(v: Any) -> tuple[float, ...] | float:
             return tuple(float(x) for x in v) if isinstance(v, list) else float(v)

@@ -11,6 +11,7 @@ from .._schema import Schema, check_table
 from ..control import LAW_SPECS
 from ..errors import InvalidArgumentError, UnknownMethodError
 from ..methods import method
+from .arms import ARM_KINDS, Rules, arm_kind, arm_schema
 
 #: Every gain of every law (``controller.<gain>``), from the core's law registry.
 GAIN_KEYS: tuple[str, ...] = tuple(dict.fromkeys(g.name for spec in LAW_SPECS.values() for g in spec.gains))
@@ -49,7 +50,7 @@ _SCHEMA: Schema = {
         "simulation": ("table", True),
         "outputs": ("table", False),
     },
-    "arm": {"masses": ("vector", True), "lengths": ("vector", True), "gravity": ("number", False)},
+    # "arm" and "controller.model": the keys of their kind of arm (scenarios/arms.py)
     "controller": {
         "law": ("str", True),
         **{gain: ("gains", False) for gain in GAIN_KEYS},
@@ -57,7 +58,6 @@ _SCHEMA: Schema = {
         "period": ("number", False),
         "model": ("table", False),
     },
-    "controller.model": {"masses": ("vector", True), "lengths": ("vector", True), "gravity": ("number", False)},
     "target": {
         "theta": ("vector", True),
         "path": ("str", False),
@@ -117,14 +117,25 @@ def _check_entries(where: str, key: str, v: Any, ok: Any, what: str) -> None:
             raise _fail(where, key, f"is {x!r}; entries must be {what}")
 
 
+#: The schema's value checks, for the arm kinds' rules (scenarios/arms.py).
+_RULES = Rules(entries=_check_entries, fail=_fail)
+
+
+def _check_arm_table(where: str, table: str, arm: dict[str, Any]) -> None:
+    """An arm table's keys by its kind (scenarios/arms.py), and the kind's name."""
+    kind = arm.get("kind", "planar")
+    if not isinstance(kind, str) or arm_kind(arm) is None:
+        raise _fail(
+            where, f"{table}.kind", f"must be one of {', '.join(ARM_KINDS)} (default planar), got {shown(kind)}"
+        )
+    check_table(where, table, arm, arm_schema(arm)[""], ScenarioError)
+
+
 def _check_arm(where: str, table: str, arm: dict[str, Any]) -> None:
-    """Masses and lengths finite and > 0 (a massless or zero-length link makes M singular), g finite."""
-    for key in ("masses", "lengths"):
-        _check_entries(where, f"{table}.{key}", arm[key], _positive, "finite and > 0")
-    if not arm["masses"]:
-        raise _fail(where, f"{table}.masses", "must have at least one entry (one per link)")
-    if "gravity" in arm and not _finite(arm["gravity"]):
-        raise _fail(where, f"{table}.gravity", f"must be a finite number (m/s^2), got {arm['gravity']!r}")
+    """The values of an arm table, by its kind's rules."""
+    kind = arm_kind(arm)
+    assert kind is not None, "the arm table was checked"
+    kind.check(where, table, arm, _RULES)
 
 
 _GAIN_RULES = {
@@ -211,18 +222,31 @@ def _check_outputs(where: str, data: dict[str, Any]) -> None:
 
 
 def _check_lengths(where: str, data: dict[str, Any]) -> None:
-    n = len(data["arm"]["masses"])
-    vectors = [("arm.lengths", data["arm"]["lengths"]), ("target.theta", data["target"]["theta"])]
+    arm = data["arm"]
+    n = _joints(arm)
+    vectors = [(f"arm.{k}", arm[k]) for k in _per_joint(arm)] + [("target.theta", data["target"]["theta"])]
     vectors += [(f"initial.{k}", data["initial"][k]) for k in ("theta", "dtheta", "integral") if k in data["initial"]]
     for k in (*GAIN_KEYS, "torque_limit"):
         if isinstance(data["controller"].get(k), list):
             vectors.append((f"controller.{k}", data["controller"][k]))
     model = data["controller"].get("model")
     if model is not None:
-        vectors += [("controller.model.masses", model["masses"]), ("controller.model.lengths", model["lengths"])]
+        vectors += [(f"controller.model.{k}", model[k]) for k in _per_joint(model)]
     for key, v in vectors:
         if len(v) != n:
             raise _fail(where, key, f"has {len(v)} entries; the arm has {n} links (arm.masses): give {n}")
+
+
+def _joints(arm: dict[str, Any]) -> int:
+    kind = arm_kind(arm)
+    assert kind is not None, "the arm table was checked"
+    return kind.joints(arm)
+
+
+def _per_joint(arm: dict[str, Any]) -> tuple[str, ...]:
+    kind = arm_kind(arm)
+    assert kind is not None, "the arm table was checked"
+    return kind.per_joint
 
 
 def _check_law(where: str, c: dict[str, Any]) -> None:
@@ -260,9 +284,10 @@ def validate(where: str, data: Any, changed: set[str] | None = None) -> None:
     _check_table(where, "", data)
     for table in ("arm", "controller", "target", "initial", "simulation", "outputs"):
         if table in data and (changed is None or table in changed):
-            _check_table(where, table, data[table])
+            check = _check_arm_table if table == "arm" else _check_table
+            check(where, table, data[table])
     if "model" in data["controller"] and (changed is None or "controller" in changed):
-        _check_table(where, "controller.model", data["controller"]["model"])
+        _check_arm_table(where, "controller.model", data["controller"]["model"])
     _check_lengths(where, data)
     _check_law(where, data["controller"])
     if changed is None or "arm" in changed:

@@ -1,0 +1,96 @@
+"""How a scenario file's arm tables (``[arm]``, ``[controller.model]``) become arm models: one
+:class:`ArmKind` per kind of arm, chosen by the table's ``kind`` key (default ``"planar"``).
+
+A kind is its table's keys (declared for :mod:`rkarm._schema`), the checks of their values, the
+number of joints it describes, and the :class:`rkarm.models.ArmModel` it builds. The scenario
+schema, :class:`rkarm.scenarios.Scenario` and the runs read arms only through :data:`ARM_KINDS`,
+so a new kind of arm (a robot description file, say) is one entry here.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from .._schema import Schema
+from ..models import ArmModel, PlanarChain
+
+
+@dataclass(frozen=True)
+class ArmKind:
+    """One kind of arm a scenario table may describe.
+
+    Attributes
+    ----------
+    keys : dict
+        The table's keys (besides ``kind``): key -> (form, required), as :mod:`rkarm._schema` reads them.
+    joints : callable
+        The number of joints the (form-checked) table describes.
+    per_joint : tuple of str
+        The keys that hold one entry per joint (their lengths are checked against ``joints``).
+    check : callable
+        ``check(where, table_name, table, rules)``: the values' checks, with the scenario schema's
+        :class:`Rules` (so that every kind words its errors as the schema does).
+    build : callable
+        The arm model of a checked table.
+    """
+
+    keys: dict[str, Any]
+    joints: Callable[[dict[str, Any]], int]
+    per_joint: tuple[str, ...]
+    check: Callable[[str, str, dict[str, Any], Rules], None]
+    build: Callable[[dict[str, Any]], ArmModel]
+
+
+@dataclass(frozen=True)
+class Rules:
+    """The scenario schema's value checks, handed to a kind's ``check``."""
+
+    #: ``entries(where, key, value, ok, what)``: each entry of a number or list must pass ``ok``.
+    entries: Callable[[str, str, Any, Callable[[Any], bool], str], None]
+    #: ``fail(where, key, text)``: the error for one key.
+    fail: Callable[[str, str, str], Exception]
+
+
+def _check_planar(where: str, table: str, arm: dict[str, Any], rules: Rules) -> None:
+    """Masses and lengths finite and > 0 (a massless or zero-length link makes M singular), g finite."""
+    for key in ("masses", "lengths"):
+        rules.entries(where, f"{table}.{key}", arm[key], lambda x: math.isfinite(x) and x > 0, "finite and > 0")
+    if not arm["masses"]:
+        raise rules.fail(where, f"{table}.masses", "must have at least one entry (one per link)")
+    if "gravity" in arm and not math.isfinite(arm["gravity"]):
+        raise rules.fail(where, f"{table}.gravity", f"must be a finite number (m/s^2), got {arm['gravity']!r}")
+
+
+#: The planar chain of point masses (rkarm.models.PlanarChain): masses, lengths, gravity.
+PLANAR = ArmKind(
+    keys={"masses": ("vector", True), "lengths": ("vector", True), "gravity": ("number", False)},
+    joints=lambda arm: len(arm["masses"]),
+    per_joint=("masses", "lengths"),
+    check=_check_planar,
+    build=lambda arm: PlanarChain(arm["masses"], arm["lengths"], arm.get("gravity", 9.81)),
+)
+
+#: Every kind of arm a scenario may describe, by the name its table's ``kind`` gives.
+ARM_KINDS: dict[str, ArmKind] = {"planar": PLANAR}
+
+
+def arm_kind(table: dict[str, Any]) -> ArmKind | None:
+    """The kind of an arm table (None for an unknown ``kind``)."""
+    return ARM_KINDS.get(table.get("kind", "planar"))
+
+
+def arm_schema(table: dict[str, Any]) -> Schema:
+    """The schema of one arm table: its kind's keys and ``kind`` (the planar chain's keys for an unknown
+    kind, whose ``kind`` value the caller refuses)."""
+    kind = arm_kind(table) or PLANAR
+    return {"": {**kind.keys, "kind": ("str", False)}}
+
+
+def build_arm(table: dict[str, Any]) -> ArmModel:
+    """The arm model of a checked arm table."""
+    kind = arm_kind(table)
+    assert kind is not None, "the scenario was checked"
+    return kind.build(table)

@@ -30,7 +30,9 @@ use super::metrics::MetricsAccumulator;
 use super::reference::Reference;
 use super::simulate::{Stepping, RUN_FINISHED};
 use crate::error::{CoreError, Result};
-use crate::integrate::driver::{interrupted_message, validate, FixedGrid, FixedRun, Output, Status, SAME_POINT};
+use crate::integrate::driver::{
+    interrupted_message, validate, Ended, FixedGrid, FixedRun, Output, Status, StepWatch, SAME_POINT,
+};
 use crate::integrate::steppers::{Scheme, Stepper, TableauStepper};
 use crate::integrate::system::OdeSystem;
 use crate::methods::tableau::Tableau;
@@ -431,6 +433,24 @@ impl<const N: usize, L: LinkCount, M: ArmModel> OdeSystem for PackSystem<'_, N, 
     }
 }
 
+/// What a pack records before each step k (no requested times: step k
+/// starts on grid point k): the torque of its first-stage evaluation, or a
+/// command at its start.
+struct RecordAtStart {
+    tau_from_first_stage: bool,
+}
+
+impl<const N: usize, L: LinkCount, M: ArmModel> StepWatch<PackSystem<'_, N, L, M>> for RecordAtStart {
+    #[inline(always)]
+    fn before(&mut self, sys: &mut PackSystem<'_, N, L, M>, k: u64, t: f64, y: &[f64]) {
+        if self.tau_from_first_stage {
+            sys.record_next = Some(k);
+        } else {
+            sys.record(k, t, y);
+        }
+    }
+}
+
 /// The fixed-step run of single runs ([`FixedRun`] with the
 /// [`TableauStepper`]: the same grid, stage sums and counts) over a pack,
 /// recording every step into the metrics.
@@ -452,21 +472,12 @@ fn step_pack<const N: usize, L: LinkCount, M: ArmModel>(
     let records = PackRecords::new(&pack, plan.picks.clone());
     let mut sys = PackSystem { pack, records, record_next: None };
     let mut run = FixedRun::new(TableauStepper::new(tab, N * dim), plan.span, &y0, plan.h, vec![]).ok()?;
-    let mut interrupted = false;
-    while !run.done() {
-        // no requested times: step k ends on grid point k + 1
-        let k = run.nsteps();
-        if tau_from_first_stage {
-            sys.record_next = Some(k);
-        } else {
-            sys.record(k, run.t(), run.y());
-        }
-        run.step(&mut sys).ok()?;
-        if run.nsteps().is_multiple_of(4096) && abort.load(Ordering::Relaxed) {
-            interrupted = true;
-            break;
-        }
-    }
+    let mut watch = RecordAtStart { tau_from_first_stage };
+    let interrupted = match run.run(&mut sys, &mut |_| !abort.load(Ordering::Relaxed), &mut watch) {
+        Ended::Finished => false,
+        Ended::Interrupted => true,
+        Ended::Failed(_) => return None,
+    };
     let (t, nsteps) = (run.t(), run.nsteps());
     sys.record(nsteps, t, run.y());
     let (status, message) = if interrupted {

@@ -272,6 +272,27 @@ pub struct FixedRun<K> {
     nsteps: u64,
 }
 
+/// What [`FixedRun::run`] tells before and after each step (both nothing by
+/// default). A trait rather than closures: its methods, always inlined,
+/// are compiled into a pack's kernel for its instruction set, where a
+/// closure would be a function of its own compiled without them.
+pub trait StepWatch<S: ?Sized> {
+    /// Before step k, from (t, y).
+    #[inline(always)]
+    fn before(&mut self, _sys: &mut S, _k: u64, _t: f64, _y: &[f64]) {}
+
+    /// After a step, at (t, y), with the requested times it reached.
+    #[inline(always)]
+    fn after(&mut self, _targets: &[f64], _t: f64, _y: &[f64]) {}
+}
+
+/// How [`FixedRun::run`] ended (at [`FixedRun::t`]; a failure at the start of the failed step).
+pub enum Ended {
+    Finished,
+    Interrupted,
+    Failed(StepFailure),
+}
+
 /// Why a step of a [`FixedRun`] failed: the right-hand side's error, or a
 /// non-finite state (the message says where).
 pub struct StepFailure {
@@ -366,6 +387,30 @@ impl<K: Stepper> FixedRun<K> {
         Ok(start..self.next_target)
     }
 
+    /// Step to t1, telling `watch` before and after each step, and asking
+    /// `keep_going(t)` every 4096 steps (false: stop, interrupted). The one
+    /// fixed-step loop: [`integrate_fixed`] records after each step, a pack
+    /// of closed loops (`control::packs`) before each.
+    #[inline(always)]
+    pub fn run<S: OdeSystem + ?Sized, W: StepWatch<S>>(
+        &mut self,
+        sys: &mut S,
+        keep_going: &mut dyn FnMut(f64) -> bool,
+        watch: &mut W,
+    ) -> Ended {
+        while !self.done() {
+            watch.before(sys, self.nsteps, self.t, &self.y);
+            match self.step(sys) {
+                Ok(reached) => watch.after(&self.targets[reached], self.t, &self.y),
+                Err(failure) => return Ended::Failed(failure),
+            }
+            if self.nsteps.is_multiple_of(4096) && !keep_going(self.t) {
+                return Ended::Interrupted;
+            }
+        }
+        Ended::Finished
+    }
+
     /// The time reached.
     #[inline(always)]
     pub fn t(&self) -> f64 {
@@ -394,6 +439,29 @@ impl<K: Stepper> FixedRun<K> {
     }
 }
 
+fn record(sol: &mut Solution, t: f64, y: &[f64]) {
+    sol.t.push(t);
+    sol.y.extend_from_slice(y);
+}
+
+/// What [`integrate_fixed`] records after each step: the state at every
+/// step end (`every`) and at the requested times.
+struct Recorder<'a> {
+    sol: &'a mut Solution,
+    every: bool,
+}
+
+impl<S: ?Sized> StepWatch<S> for Recorder<'_> {
+    fn after(&mut self, targets: &[f64], t: f64, y: &[f64]) {
+        if self.every {
+            record(self.sol, t, y);
+        }
+        for &te in targets {
+            record(self.sol, te, y);
+        }
+    }
+}
+
 /// Integrate with fixed steps of `stepper` (made for `sys.dim()` values; see
 /// [`crate::with_stepper!`]). `keep_going` is polled every few thousand steps
 /// with the time reached (for a progress bar; return false to interrupt, e.g.
@@ -419,45 +487,30 @@ pub fn integrate_fixed<K: Stepper, S: OdeSystem + ?Sized>(
     };
     let mut run = FixedRun::new(stepper, (t0, t1), y0, h, targets)?;
     let mut sol = Solution::new(n, t0);
-    let record = |sol: &mut Solution, t: f64, y: &[f64]| {
-        sol.t.push(t);
-        sol.y.extend_from_slice(y);
-    };
     for i in run.targets_at_start() {
         record(&mut sol, run.target(i), y0);
     }
     if every {
         record(&mut sol, t0, y0);
     }
-    while !run.done() {
-        let t = run.t();
-        let reached = match run.step(sys) {
-            Ok(reached) => reached,
-            Err(failure) => {
-                // keep what was computed; the caller decides how to report it
-                sol.status = Status::Failed;
-                sol.message = failure.message;
-                sol.t_stop = t;
-                sol.error = failure.error;
-                break;
-            }
-        };
-        if every {
-            record(&mut sol, run.t(), run.y());
+    let ended = run.run(sys, keep_going, &mut Recorder { sol: &mut sol, every });
+    match ended {
+        Ended::Finished => {
+            sol.message = FINISHED.to_string();
+            sol.t_stop = t1;
         }
-        for i in reached {
-            record(&mut sol, run.target(i), run.y());
-        }
-        if run.nsteps().is_multiple_of(4096) && !keep_going(run.t()) {
+        Ended::Interrupted => {
             sol.status = Status::Interrupted;
             sol.message = interrupted_message(run.t());
             sol.t_stop = run.t();
-            break;
         }
-    }
-    if sol.status == Status::Finished {
-        sol.message = FINISHED.to_string();
-        sol.t_stop = t1;
+        // keep what was computed; the caller decides how to report it
+        Ended::Failed(failure) => {
+            sol.status = Status::Failed;
+            sol.message = failure.message;
+            sol.t_stop = run.t();
+            sol.error = failure.error;
+        }
     }
     sol.nsteps = run.nsteps();
     sol.nfev = run.stepper().nfev();

@@ -28,6 +28,8 @@
 //! forms for two links, which both dynamics use there; [`linearize`] exact
 //! Jacobian-vector products and Jacobians of the state derivative by dual
 //! numbers; [`arm`] the free arm as an [`OdeSystem`](crate::integrate::system::OdeSystem);
+//! [`tree`] a 3-D kinematic tree of rigid bodies (revolute and prismatic
+//! joints, relative angles) by Featherstone's spatial recursions;
 //! [`lanes`] the arithmetic the closed loop shares between one run and a pack
 //! of runs in SIMD lanes; [`trig`] a vectorised sin/cos.
 //!
@@ -57,6 +59,7 @@ pub mod forward;
 pub mod joints;
 pub mod lanes;
 pub mod linearize;
+pub mod tree;
 pub mod trig;
 mod two_link;
 
@@ -72,6 +75,7 @@ pub use joints::{
 };
 pub use lanes::{Lanes, Real};
 pub use linearize::Linearizer;
+pub use tree::RigidBodyTree;
 
 /// The scalar type of the dynamics: `f64`, or any `num-dual` dual number over
 /// `f64` (e.g. [`num_dual::Dual64`]) to carry exact directional derivatives.

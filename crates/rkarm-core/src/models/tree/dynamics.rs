@@ -1,0 +1,394 @@
+//! The tree's workspace and its three recursions (Featherstone 2008: RNEA
+//! table 5.1, CRBA table 6.2, ABA table 7.1), in body coordinates over
+//! [`Real`], and its [`ArmModel`] implementation.
+
+use super::spatial::{
+    add, add_sv, cross_force, cross_motion, dot, force_to_parent, motion_to_child, scale, scale_sv, skew, splat_m,
+    splat_v, zero, zero_m, zero_sv, zero_v, ArtInertia, RigidInertia, Sv, M3, V3,
+};
+use super::{JointKind, RigidBodyTree};
+use crate::error::{CoreError, Result};
+use crate::models::lanes::{Lanes, Real};
+use crate::models::{trig, ArmModel, Scalar};
+
+/// What [`ArmModel::load`] computes for a [`RigidBodyTree`] at q (each
+/// body's pose in its parent's frame and the gravity torques G(q)), and the
+/// recursions' per-body scratch, so that no call allocates.
+#[derive(Debug, Clone)]
+pub struct TreeWorkspace<T> {
+    /// Rotation of body i in its parent's frame (child to parent coordinates).
+    rot: Vec<M3<T>>,
+    /// Origin of body i in its parent's frame.
+    trans: Vec<V3<T>>,
+    /// G(q): loaded with the poses because [`ArmModel::gravity_loaded`] reads
+    /// the workspace without a scratch to write to.
+    gravity: Vec<T>,
+    s: Scratch<T>,
+}
+
+/// Per-body spatial vectors and inertias of the recursions.
+#[derive(Debug, Clone)]
+struct Scratch<T> {
+    /// Velocities v_i.
+    vel: Vec<Sv<T>>,
+    /// Accelerations a_i (ABA: first the velocity-product terms c_i).
+    acc: Vec<Sv<T>>,
+    /// Forces f_i (ABA: the articulated bias forces p^A_i).
+    force: Vec<Sv<T>>,
+    /// ABA's articulated inertias I^A_i.
+    art: Vec<ArtInertia<T>>,
+    /// ABA's U_i = I^A_i S_i.
+    u6: Vec<Sv<T>>,
+    /// ABA's 1 / D_i = 1 / (S_i^T U_i).
+    dinv: Vec<T>,
+    /// ABA's u_i = tau_i - S_i^T p^A_i.
+    u: Vec<T>,
+    /// CRBA's composite inertias I^c_i.
+    comp: Vec<RigidInertia<T>>,
+}
+
+impl<T: Real> TreeWorkspace<T> {
+    /// A workspace for a tree of `n` bodies.
+    pub fn new(n: usize) -> TreeWorkspace<T> {
+        let art = ArtInertia { a: zero_m(), b: zero_m(), c: zero_m() };
+        TreeWorkspace {
+            rot: vec![zero_m(); n],
+            trans: vec![zero_v(); n],
+            gravity: vec![zero(); n],
+            s: Scratch {
+                vel: vec![zero_sv(); n],
+                acc: vec![zero_sv(); n],
+                force: vec![zero_sv(); n],
+                art: vec![art; n],
+                u6: vec![zero_sv(); n],
+                dinv: vec![zero(); n],
+                u: vec![zero(); n],
+                comp: vec![RigidInertia::zero(); n],
+            },
+        }
+    }
+
+    /// The number of bodies this workspace is sized for.
+    pub fn n(&self) -> usize {
+        self.rot.len()
+    }
+
+    /// Resize for n bodies if needed (allocates only on a size change).
+    fn fit(&mut self, n: usize) {
+        if self.n() != n {
+            *self = TreeWorkspace::new(n);
+        }
+    }
+}
+
+fn check_len<T>(arg: &str, x: &[T], n: usize) -> Result<()> {
+    if x.len() == n {
+        Ok(())
+    } else {
+        Err(CoreError::invalid(arg, format!("expected {n} entries (one per joint of the tree), found {}", x.len())))
+    }
+}
+
+impl RigidBodyTree {
+    /// Body i's pose in its parent's frame at `q`: the joint origin `(R0,
+    /// p0)` then the joint's motion, `(R0 Rot(axis, q), p0)` (Rodrigues,
+    /// `Rot = c 1 + s [a]x + (1 - c) a a^T` with `(s, c) = sin_cos()`) or
+    /// `(R0, p0 + q R0 axis)`.
+    pub(super) fn joint_pose<T: Real>(&self, i: usize, q: T, sin_cos: impl FnOnce() -> (T, T)) -> (M3<T>, V3<T>) {
+        let joint = &self.bodies[i].joint;
+        let (r0, p0) = (splat_m(&joint.rotation), splat_v(&joint.translation));
+        match joint.kind {
+            JointKind::Revolute => {
+                let (s, c) = sin_cos();
+                let a: V3<T> = splat_v(&joint.axis);
+                let k = skew(a);
+                let one_c = T::splat(1.0) - c;
+                let rot: M3<T> = std::array::from_fn(|r| {
+                    std::array::from_fn(|col| {
+                        let diag = if r == col { c } else { zero() };
+                        diag + k[r][col] * s + a[r] * a[col] * one_c
+                    })
+                });
+                (super::spatial::mm(&r0, &rot), p0)
+            }
+            JointKind::Prismatic => (r0, add(p0, scale(splat_v(&self.axis_in_parent[i]), q))),
+        }
+    }
+
+    /// The one loading of the workspace at `q`, the caller supplying sin and
+    /// cos (lane-wise for packs, `Scalar::sin_cos` for the checked entries):
+    /// the poses, then G(q).
+    fn load_with<T: Real>(&self, q: &[T], sin_cos: impl Fn(T) -> (T, T), ws: &mut TreeWorkspace<T>) {
+        for (i, &qi) in q.iter().enumerate() {
+            (ws.rot[i], ws.trans[i]) = self.joint_pose(i, qi, || sin_cos(qi));
+        }
+        self.gravity_pass(&ws.rot, &ws.trans, &mut ws.s, &mut ws.gravity);
+    }
+
+    /// `S_i x`: the joint's motion subspace, `[axis, 0]` or `[0, axis]` in the child frame.
+    fn s_motion<T: Real>(&self, i: usize, x: T) -> Sv<T> {
+        let a = scale(splat_v(&self.bodies[i].joint.axis), x);
+        match self.bodies[i].joint.kind {
+            JointKind::Revolute => [a, zero_v()],
+            JointKind::Prismatic => [zero_v(), a],
+        }
+    }
+
+    /// `S_i^T f`: the part of a force the joint transmits (the moment about, or force along, its axis).
+    fn s_dot<T: Real>(&self, i: usize, f: Sv<T>) -> T {
+        let a = splat_v(&self.bodies[i].joint.axis);
+        match self.bodies[i].joint.kind {
+            JointKind::Revolute => dot(a, f[0]),
+            JointKind::Prismatic => dot(a, f[1]),
+        }
+    }
+
+    /// The base's spatial acceleration `-a_g = [0, -g]`: gravity as a fictitious
+    /// upward acceleration of the base (Featherstone section 5.3).
+    fn base_acceleration<T: Real>(&self) -> Sv<T> {
+        [zero_v(), splat_v(&self.gravity.map(|g| -g))]
+    }
+
+    /// RNEA: `tau = M q'' + c + G` for the given rates, accelerations and base acceleration `a0`.
+    #[allow(clippy::too_many_arguments)]
+    fn rnea<T: Real>(
+        &self,
+        (rot, trans): (&[M3<T>], &[V3<T>]),
+        qd: impl Fn(usize) -> T,
+        qdd: impl Fn(usize) -> T,
+        a0: Sv<T>,
+        s: &mut Scratch<T>,
+        tau: &mut [T],
+    ) {
+        for (i, body) in self.bodies.iter().enumerate() {
+            let (vp, ap) = body.parent.map_or((zero_sv(), a0), |p| (s.vel[p], s.acc[p]));
+            let vj = self.s_motion(i, qd(i));
+            let v = add_sv(motion_to_child(&rot[i], trans[i], vp), vj);
+            let a = add_sv(motion_to_child(&rot[i], trans[i], ap), self.s_motion(i, qdd(i)));
+            let a = add_sv(a, cross_motion(v, vj));
+            let inertia = RigidInertia::splat(&self.spatial[i]);
+            s.force[i] = add_sv(inertia.apply(a), cross_force(v, inertia.apply(v)));
+            (s.vel[i], s.acc[i]) = (v, a);
+        }
+        self.accumulate_forces(rot, trans, s, tau);
+    }
+
+    /// RNEA's inward pass: `tau_i = S_i^T f_i`, `f_parent += X^T f_i`.
+    fn accumulate_forces<T: Real>(&self, rot: &[M3<T>], trans: &[V3<T>], s: &mut Scratch<T>, tau: &mut [T]) {
+        for i in (0..self.dof()).rev() {
+            tau[i] = self.s_dot(i, s.force[i]);
+            if let Some(p) = self.bodies[i].parent {
+                s.force[p] = add_sv(s.force[p], force_to_parent(&rot[i], trans[i], s.force[i]));
+            }
+        }
+    }
+
+    /// G(q): the RNEA at q' = q'' = 0, where only the base acceleration
+    /// `-a_g` propagates (`a_i = X_i a_parent`, `f_i = I_i a_i`).
+    fn gravity_pass<T: Real>(&self, rot: &[M3<T>], trans: &[V3<T>], s: &mut Scratch<T>, out: &mut [T]) {
+        let a0 = self.base_acceleration();
+        for (i, body) in self.bodies.iter().enumerate() {
+            let ap = body.parent.map_or(a0, |p| s.acc[p]);
+            s.acc[i] = motion_to_child(&rot[i], trans[i], ap);
+            s.force[i] = RigidInertia::splat(&self.spatial[i]).apply(s.acc[i]);
+        }
+        self.accumulate_forces(rot, trans, s, out);
+    }
+
+    /// CRBA: composite inertias inward (`I^c_parent += X^T I^c_i X`), then
+    /// `M_ii = S_i^T I^c_i S_i` and `M_ij = S_j^T (X^T ... X^T) I^c_i S_i` for
+    /// every ancestor j of i; all other entries are zero (`out` dof x dof, row-major).
+    fn crba<T: Real>(&self, rot: &[M3<T>], trans: &[V3<T>], s: &mut Scratch<T>, out: &mut [T]) {
+        let n = self.dof();
+        out.iter_mut().for_each(|x| *x = zero());
+        for (c, x) in s.comp.iter_mut().zip(&self.spatial) {
+            *c = RigidInertia::splat(x);
+        }
+        for i in (0..n).rev() {
+            if let Some(p) = self.bodies[i].parent {
+                s.comp[p] = s.comp[p].add(&s.comp[i].in_parent(&rot[i], trans[i]));
+            }
+        }
+        for i in 0..n {
+            let mut f = s.comp[i].apply(self.s_motion(i, T::splat(1.0)));
+            out[i * n + i] = self.s_dot(i, f);
+            let mut j = i;
+            while let Some(p) = self.bodies[j].parent {
+                f = force_to_parent(&rot[j], trans[j], f);
+                j = p;
+                let h = self.s_dot(j, f);
+                (out[i * n + j], out[j * n + i]) = (h, h);
+            }
+        }
+    }
+
+    /// ABA: q'' = M^-1 (tau - c - G) in O(n), gravity as the base acceleration `a0`.
+    fn aba<T: Real>(
+        &self,
+        (rot, trans): (&[M3<T>], &[V3<T>]),
+        qd: &[T],
+        tau: &[T],
+        a0: Sv<T>,
+        s: &mut Scratch<T>,
+        qdd: &mut [T],
+    ) {
+        self.aba_outward(rot, trans, qd, s);
+        self.aba_inward(rot, trans, tau, s);
+        for (i, body) in self.bodies.iter().enumerate() {
+            let ap = body.parent.map_or(a0, |p| s.acc[p]);
+            let a = add_sv(motion_to_child(&rot[i], trans[i], ap), s.acc[i]);
+            let x = (s.u[i] - dot(s.u6[i][0], a[0]) - dot(s.u6[i][1], a[1])) * s.dinv[i];
+            qdd[i] = x;
+            s.acc[i] = add_sv(a, self.s_motion(i, x));
+        }
+    }
+
+    /// ABA's first pass: velocities, `c_i = v_i x S_i q'_i` (in `acc`),
+    /// `I^A_i = I_i` and `p^A_i = v_i x* I_i v_i` (in `force`).
+    fn aba_outward<T: Real>(&self, rot: &[M3<T>], trans: &[V3<T>], qd: &[T], s: &mut Scratch<T>) {
+        for (i, body) in self.bodies.iter().enumerate() {
+            let vp = body.parent.map_or(zero_sv(), |p| s.vel[p]);
+            let vj = self.s_motion(i, qd[i]);
+            let v = add_sv(motion_to_child(&rot[i], trans[i], vp), vj);
+            let inertia = RigidInertia::splat(&self.spatial[i]);
+            s.vel[i] = v;
+            s.acc[i] = cross_motion(v, vj);
+            s.art[i] = ArtInertia::from_rigid(&inertia);
+            s.force[i] = cross_force(v, inertia.apply(v));
+        }
+    }
+
+    /// ABA's second pass: `U_i`, `D_i`, `u_i`, and the articulated inertia
+    /// and bias force each body passes to its parent,
+    /// `I^a = I^A - U D^-1 U^T`, `p^a = p^A + I^a c + U D^-1 u`.
+    fn aba_inward<T: Real>(&self, rot: &[M3<T>], trans: &[V3<T>], tau: &[T], s: &mut Scratch<T>) {
+        for i in (0..self.dof()).rev() {
+            let u6 = s.art[i].apply(self.s_motion(i, T::splat(1.0)));
+            let dinv = self.s_dot(i, u6).recip();
+            let u = tau[i] - self.s_dot(i, s.force[i]);
+            (s.u6[i], s.dinv[i], s.u[i]) = (u6, dinv, u);
+            if let Some(p) = self.bodies[i].parent {
+                let ia = s.art[i].sub_outer(u6, dinv);
+                let pa = add_sv(add_sv(s.force[i], ia.apply(s.acc[i])), scale_sv(u6, u * dinv));
+                s.art[p] = s.art[p].add(&ia.in_parent(&rot[i], trans[i]));
+                s.force[p] = add_sv(s.force[p], force_to_parent(&rot[i], trans[i], pa));
+            }
+        }
+    }
+
+    /// Check `theta` and load `ws` by `Scalar::sin_cos`.
+    fn checked_load<T: Scalar>(&self, theta: &[T], ws: &mut TreeWorkspace<T>) -> Result<()> {
+        check_len("theta", theta, self.dof())?;
+        ws.fit(self.dof());
+        self.load_with(theta, |x: T| x.sin_cos(), ws);
+        Ok(())
+    }
+}
+
+/// A pack's (sin, cos) lane by lane, as the planar chain's packs load theirs.
+fn sin_cos_lanes<const N: usize>(x: Lanes<N>) -> (Lanes<N>, Lanes<N>) {
+    let (s, c) = trig::sin_cos_lanes(&x.0);
+    (Lanes(s), Lanes(c))
+}
+
+impl ArmModel for RigidBodyTree {
+    type Workspace<T: Real> = TreeWorkspace<T>;
+
+    fn dof(&self) -> usize {
+        RigidBodyTree::dof(self)
+    }
+
+    fn workspace<T: Real>(&self) -> TreeWorkspace<T> {
+        TreeWorkspace::new(self.dof())
+    }
+
+    /// Each body's pose in its parent (sin and cos lane-wise by
+    /// [`trig::sin_cos_lanes`]), then G(q).
+    fn load<const N: usize>(&self, theta: &[Lanes<N>], ws: &mut TreeWorkspace<Lanes<N>>) {
+        self.load_with(theta, sin_cos_lanes, ws);
+    }
+
+    fn forward_dynamics_loaded<T: Real>(&self, dtheta: &[T], tau: &[T], ddtheta: &mut [T], ws: &mut TreeWorkspace<T>) {
+        let a0 = self.base_acceleration();
+        self.aba((&ws.rot, &ws.trans), dtheta, tau, a0, &mut ws.s, ddtheta);
+    }
+
+    fn inverse_dynamics_loaded<T: Real>(&self, dtheta: &[T], ddtheta: &[T], tau: &mut [T], ws: &mut TreeWorkspace<T>) {
+        let a0 = self.base_acceleration();
+        self.rnea((&ws.rot, &ws.trans), |i| dtheta[i], |i| ddtheta[i], a0, &mut ws.s, tau);
+    }
+
+    fn gravity_loaded<T: Real>(&self, out: &mut [T], ws: &TreeWorkspace<T>) {
+        out.copy_from_slice(&ws.gravity);
+    }
+
+    /// By the CRBA.
+    fn mass_matrix<T: Scalar>(&self, theta: &[T], out: &mut [T], ws: &mut TreeWorkspace<T>) -> Result<()> {
+        check_len("mass matrix", out, self.dof() * self.dof()).map_err(|_| {
+            CoreError::invalid(
+                "mass matrix",
+                format!("expected {} entries (dof x dof), found {}", self.dof() * self.dof(), out.len()),
+            )
+        })?;
+        self.checked_load(theta, ws)?;
+        self.crba(&ws.rot, &ws.trans, &mut ws.s, out);
+        Ok(())
+    }
+
+    /// The RNEA at q'' = 0 without gravity.
+    fn bias<T: Scalar>(&self, theta: &[T], dtheta: &[T], out: &mut [T], ws: &mut TreeWorkspace<T>) -> Result<()> {
+        check_len("dtheta", dtheta, self.dof())?;
+        check_len("bias", out, self.dof())?;
+        self.checked_load(theta, ws)?;
+        let z = |_| T::zero();
+        self.rnea((&ws.rot, &ws.trans), |i| dtheta[i], z, zero_sv(), &mut ws.s, out);
+        Ok(())
+    }
+
+    fn gravity<T: Scalar>(&self, theta: &[T], out: &mut [T], ws: &mut TreeWorkspace<T>) -> Result<()> {
+        check_len("gravity", out, self.dof())?;
+        self.checked_load(theta, ws)?;
+        out.copy_from_slice(&ws.gravity);
+        Ok(())
+    }
+
+    /// By the RNEA.
+    fn inverse_dynamics<T: Scalar>(
+        &self,
+        theta: &[T],
+        dtheta: &[T],
+        ddtheta: &[T],
+        tau: &mut [T],
+        ws: &mut TreeWorkspace<T>,
+    ) -> Result<()> {
+        check_len("dtheta", dtheta, self.dof())?;
+        check_len("ddtheta", ddtheta, self.dof())?;
+        check_len("tau", tau, self.dof())?;
+        self.checked_load(theta, ws)?;
+        self.inverse_dynamics_loaded(dtheta, ddtheta, tau, ws);
+        Ok(())
+    }
+
+    /// By the ABA.
+    fn forward_dynamics<T: Scalar>(
+        &self,
+        theta: &[T],
+        dtheta: &[T],
+        tau: &[T],
+        ddtheta: &mut [T],
+        ws: &mut TreeWorkspace<T>,
+    ) -> Result<()> {
+        check_len("dtheta", dtheta, self.dof())?;
+        check_len("tau", tau, self.dof())?;
+        check_len("ddtheta", ddtheta, self.dof())?;
+        self.checked_load(theta, ws)?;
+        self.forward_dynamics_loaded(dtheta, tau, ddtheta, ws);
+        Ok(())
+    }
+
+    /// The base origin, then every body frame's origin in the base frame.
+    fn frame_origins(&self, theta: &[f64]) -> Result<Vec<[f64; 3]>> {
+        let poses = self.forward_kinematics(theta)?;
+        Ok(std::iter::once([0.0; 3]).chain(poses.iter().map(|p| p.translation)).collect())
+    }
+}

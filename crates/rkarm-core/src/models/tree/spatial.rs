@@ -1,0 +1,242 @@
+//! The small linear algebra of the tree's dynamics, over [`Real`]: 3-vectors,
+//! 3x3 matrices, spatial (6-D) motion and force vectors in body coordinates,
+//! and the two forms of a spatial inertia.
+//!
+//! Conventions (Featherstone, Rigid Body Dynamics Algorithms, 2008, ch. 2):
+//! a motion vector is `[angular velocity, linear velocity of the point at the
+//! frame origin]`, a force vector `[moment about the frame origin, force]`,
+//! both in the frame's coordinates. A frame's pose in its parent is
+//! `(r, p)`: `r` maps child coordinates to parent coordinates and `p` is the
+//! child origin in parent coordinates.
+
+use crate::models::Real;
+
+/// A 3-vector.
+pub(crate) type V3<T> = [T; 3];
+/// A 3x3 matrix, row-major.
+pub(crate) type M3<T> = [[T; 3]; 3];
+/// A spatial motion or force vector: `[angular part, linear part]`.
+pub(crate) type Sv<T> = [V3<T>; 2];
+
+#[inline(always)]
+pub(crate) fn zero<T: Real>() -> T {
+    T::splat(0.0)
+}
+
+pub(crate) fn zero_v<T: Real>() -> V3<T> {
+    [zero(); 3]
+}
+
+pub(crate) fn zero_m<T: Real>() -> M3<T> {
+    [[zero(); 3]; 3]
+}
+
+pub(crate) fn zero_sv<T: Real>() -> Sv<T> {
+    [zero_v(); 2]
+}
+
+pub(crate) fn splat_v<T: Real>(x: &[f64; 3]) -> V3<T> {
+    x.map(T::splat)
+}
+
+pub(crate) fn splat_m<T: Real>(x: &[[f64; 3]; 3]) -> M3<T> {
+    x.map(|r| r.map(T::splat))
+}
+
+pub(crate) fn add<T: Real>(a: V3<T>, b: V3<T>) -> V3<T> {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+pub(crate) fn sub<T: Real>(a: V3<T>, b: V3<T>) -> V3<T> {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+pub(crate) fn scale<T: Real>(a: V3<T>, s: T) -> V3<T> {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+
+pub(crate) fn dot<T: Real>(a: V3<T>, b: V3<T>) -> T {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+pub(crate) fn cross<T: Real>(a: V3<T>, b: V3<T>) -> V3<T> {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+/// `m v`.
+pub(crate) fn mv<T: Real>(m: &M3<T>, v: V3<T>) -> V3<T> {
+    [dot(m[0], v), dot(m[1], v), dot(m[2], v)]
+}
+
+/// `m^T v`.
+pub(crate) fn mtv<T: Real>(m: &M3<T>, v: V3<T>) -> V3<T> {
+    let mut out = zero_v();
+    for (row, &vi) in m.iter().zip(&v) {
+        out = add(out, scale(*row, vi));
+    }
+    out
+}
+
+pub(crate) fn transpose<T: Real>(m: &M3<T>) -> M3<T> {
+    std::array::from_fn(|i| std::array::from_fn(|j| m[j][i]))
+}
+
+/// `a b`.
+pub(crate) fn mm<T: Real>(a: &M3<T>, b: &M3<T>) -> M3<T> {
+    let bt = transpose(b);
+    std::array::from_fn(|i| std::array::from_fn(|j| dot(a[i], bt[j])))
+}
+
+pub(crate) fn madd<T: Real>(a: &M3<T>, b: &M3<T>) -> M3<T> {
+    std::array::from_fn(|i| add(a[i], b[i]))
+}
+
+pub(crate) fn msub<T: Real>(a: &M3<T>, b: &M3<T>) -> M3<T> {
+    std::array::from_fn(|i| sub(a[i], b[i]))
+}
+
+/// `a b^T s`.
+pub(crate) fn outer<T: Real>(a: V3<T>, b: V3<T>, s: T) -> M3<T> {
+    std::array::from_fn(|i| scale(b, a[i] * s))
+}
+
+/// `[a]x`, the matrix of `v -> a x v`.
+pub(crate) fn skew<T: Real>(a: V3<T>) -> M3<T> {
+    let z = zero();
+    [[z, -a[2], a[1]], [a[2], z, -a[0]], [-a[1], a[0], z]]
+}
+
+/// `r a r^T`: a matrix of child coordinates in parent coordinates.
+pub(crate) fn rotate<T: Real>(r: &M3<T>, a: &M3<T>) -> M3<T> {
+    mm(&mm(r, a), &transpose(r))
+}
+
+/// `s (|c|^2 1 - c c^T) = -s [c]x [c]x`: a point mass's inertia about the origin.
+pub(crate) fn point_inertia<T: Real>(c: V3<T>, s: T) -> M3<T> {
+    let d = dot(c, c) * s;
+    let mut out = outer(c, c, -s);
+    for (i, row) in out.iter_mut().enumerate() {
+        row[i] += d;
+    }
+    out
+}
+
+/// A parent's motion vector in the child's coordinates: `X m` with
+/// `X = [r^T 0; -r^T [p]x r^T]` (Featherstone eq. 2.24).
+pub(crate) fn motion_to_child<T: Real>(r: &M3<T>, p: V3<T>, m: Sv<T>) -> Sv<T> {
+    [mtv(r, m[0]), mtv(r, add(m[1], cross(m[0], p)))]
+}
+
+/// A child's force vector in the parent's coordinates: `X^T f`.
+pub(crate) fn force_to_parent<T: Real>(r: &M3<T>, p: V3<T>, f: Sv<T>) -> Sv<T> {
+    let lin = mv(r, f[1]);
+    [add(mv(r, f[0]), cross(p, lin)), lin]
+}
+
+/// `v x m`, the spatial cross product of motion vectors (eq. 2.31).
+pub(crate) fn cross_motion<T: Real>(v: Sv<T>, m: Sv<T>) -> Sv<T> {
+    [cross(v[0], m[0]), add(cross(v[0], m[1]), cross(v[1], m[0]))]
+}
+
+/// `v x* f`, the spatial cross product of a motion and a force vector (eq. 2.32).
+pub(crate) fn cross_force<T: Real>(v: Sv<T>, f: Sv<T>) -> Sv<T> {
+    [add(cross(v[0], f[0]), cross(v[1], f[1])), cross(v[0], f[1])]
+}
+
+pub(crate) fn add_sv<T: Real>(a: Sv<T>, b: Sv<T>) -> Sv<T> {
+    [add(a[0], b[0]), add(a[1], b[1])]
+}
+
+pub(crate) fn scale_sv<T: Real>(a: Sv<T>, s: T) -> Sv<T> {
+    [scale(a[0], s), scale(a[1], s)]
+}
+
+/// A rigid body's spatial inertia about a frame origin as `(m, h = m c,
+/// I_O)`, `c` the centre of mass and `I_O` the rotational inertia about the
+/// origin (Featherstone eq. 2.63): composites add field by field, and no
+/// operation divides by the mass (a massless body is fine).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct RigidInertia<T> {
+    pub(crate) m: T,
+    pub(crate) h: V3<T>,
+    pub(crate) i: M3<T>,
+}
+
+impl<T: Real> RigidInertia<T> {
+    pub(crate) fn zero() -> RigidInertia<T> {
+        RigidInertia { m: zero(), h: zero_v(), i: zero_m() }
+    }
+
+    pub(crate) fn splat(x: &RigidInertia<f64>) -> RigidInertia<T> {
+        RigidInertia { m: T::splat(x.m), h: splat_v(&x.h), i: splat_m(&x.i) }
+    }
+
+    /// The momentum `I v`: `[I_O w + h x v_O, m v_O - h x w]`.
+    pub(crate) fn apply(&self, v: Sv<T>) -> Sv<T> {
+        [add(mv(&self.i, v[0]), cross(self.h, v[1])), sub(scale(v[1], self.m), cross(self.h, v[0]))]
+    }
+
+    pub(crate) fn add(&self, o: &RigidInertia<T>) -> RigidInertia<T> {
+        RigidInertia { m: self.m + o.m, h: add(self.h, o.h), i: madd(&self.i, &o.i) }
+    }
+
+    /// The inertia in the parent frame, the child's pose there `(r, p)`:
+    /// `X^T I X` (eq. 2.66), by `h' = r h + m p` and the parallel-axis shift
+    /// `I' = r I r^T - [h_r]x [p]x - [p]x [h_r]x - m [p]x [p]x`, `h_r = r h`.
+    pub(crate) fn in_parent(&self, r: &M3<T>, p: V3<T>) -> RigidInertia<T> {
+        let hr = mv(r, self.h);
+        let (sp, sh) = (skew(p), skew(hr));
+        let shift = madd(&mm(&sh, &sp), &mm(&sp, &sh));
+        let i = madd(&msub(&rotate(r, &self.i), &shift), &point_inertia(p, self.m));
+        RigidInertia { m: self.m, h: add(hr, scale(p, self.m)), i }
+    }
+}
+
+/// A symmetric 6x6 (articulated-body) inertia as blocks `[a b; b^T c]`
+/// acting on `[angular; linear]` motion (Featherstone ch. 7).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ArtInertia<T> {
+    pub(crate) a: M3<T>,
+    pub(crate) b: M3<T>,
+    pub(crate) c: M3<T>,
+}
+
+impl<T: Real> ArtInertia<T> {
+    /// A rigid body's 6x6 inertia: `a = I_O`, `b = [h]x`, `c = m 1`.
+    pub(crate) fn from_rigid(x: &RigidInertia<T>) -> ArtInertia<T> {
+        let mut c = zero_m();
+        for (k, row) in c.iter_mut().enumerate() {
+            row[k] = x.m;
+        }
+        ArtInertia { a: x.i, b: skew(x.h), c }
+    }
+
+    /// `I m = [a w + b v, b^T w + c v]`.
+    pub(crate) fn apply(&self, m: Sv<T>) -> Sv<T> {
+        [add(mv(&self.a, m[0]), mv(&self.b, m[1])), add(mtv(&self.b, m[0]), mv(&self.c, m[1]))]
+    }
+
+    pub(crate) fn add(&self, o: &ArtInertia<T>) -> ArtInertia<T> {
+        ArtInertia { a: madd(&self.a, &o.a), b: madd(&self.b, &o.b), c: madd(&self.c, &o.c) }
+    }
+
+    /// `self - u u^T s` (the rank-one update `I^a = I^A - U D^-1 U^T`).
+    pub(crate) fn sub_outer(&self, u: Sv<T>, s: T) -> ArtInertia<T> {
+        ArtInertia {
+            a: msub(&self.a, &outer(u[0], u[0], s)),
+            b: msub(&self.b, &outer(u[0], u[1], s)),
+            c: msub(&self.c, &outer(u[1], u[1], s)),
+        }
+    }
+
+    /// `X^T I X` in the parent frame, the child's pose there `(r, p)`: rotate
+    /// every block, then with `P = [p]x`: `a' = a + P b^T - b P - P c P`,
+    /// `b' = b + P c`, `c' = c`.
+    pub(crate) fn in_parent(&self, r: &M3<T>, p: V3<T>) -> ArtInertia<T> {
+        let (a, b, c) = (rotate(r, &self.a), rotate(r, &self.b), rotate(r, &self.c));
+        let sp = skew(p);
+        let pc = mm(&sp, &c);
+        let a = msub(&madd(&a, &mm(&sp, &transpose(&b))), &madd(&mm(&b, &sp), &mm(&pc, &sp)));
+        ArtInertia { a, b: madd(&b, &pc), c }
+    }
+}

@@ -476,3 +476,33 @@ fn invalid_input_is_an_error() {
     let mut small = TreeWorkspace::<f64>::new(2);
     good.gravity(&ok, &mut out, &mut small).unwrap();
 }
+
+/// Reference: Lagrange's equations give c = M' q' - 0.5 d/dq (q'^T M q'),
+/// with M' = dM/dt along q' and the gradient both by dual numbers through
+/// the tree's own M (the CRBA over `Dual64`): an independent check of the
+/// RNEA's velocity terms on a 3-D tree.
+#[test]
+fn bias_is_the_christoffel_form_of_the_mass_matrix() {
+    let mut rng = Rng::new(13);
+    for seed in 0..3 {
+        let tree = random_tree(seed + 300, DEFAULT_GRAVITY);
+        let n = tree.dof();
+        let [q, qd, _] = random_state(&mut rng, n);
+        let mut wsd = tree.workspace::<Dual64>();
+        let dual_m = |dir: &[f64], wsd: &mut TreeWorkspace<Dual64>| {
+            let qq: Vec<Dual64> = q.iter().zip(dir).map(|(&x, &d)| Dual64::new(x, d)).collect();
+            let mut m = vec![Dual64::from_re(0.0); n * n];
+            tree.mass_matrix(&qq, &mut m, wsd).unwrap();
+            m.iter().map(|x| x.eps).collect::<Vec<f64>>()
+        };
+        let mdot = dual_m(&qd, &mut wsd);
+        let mut c = mat_vec(&mdot, &qd);
+        for (k, ck) in c.iter_mut().enumerate() {
+            let e: Vec<f64> = (0..n).map(|j| if j == k { 1.0 } else { 0.0 }).collect();
+            let dm = dual_m(&e, &mut wsd);
+            *ck -= 0.5 * qd.iter().zip(mat_vec(&dm, &qd)).map(|(a, b)| a * b).sum::<f64>();
+        }
+        let (_, bias, _) = terms(&tree, &q, &qd);
+        assert_close("c", &bias, &c, 1e-12);
+    }
+}

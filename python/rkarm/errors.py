@@ -26,6 +26,11 @@ class MethodFileError(RkarmError, ValueError):
     """A method file (or a method given as arrays) is malformed; the message names the file and the key."""
 
 
+class ModelFileError(RkarmError, ValueError):
+    """A model file (URDF) is malformed or describes what rkarm's models cannot hold; the message
+    names the file and the link, joint or option."""
+
+
 class ShapeError(RkarmError, ValueError):
     """An array (returned by the right-hand side, or given as input) has the wrong shape."""
 

@@ -9,6 +9,11 @@ pub enum CoreError {
     #[error("{file}: key '{key}': {message}")]
     MethodFile { file: String, key: String, message: String },
 
+    /// A model file (URDF) is malformed or describes what the models cannot
+    /// hold; `element` names the link, joint or option.
+    #[error("{file}: {element}: {message}")]
+    ModelFile { file: String, element: String, message: String },
+
     /// No method of that name or alias is registered.
     #[error("unknown method '{name}'{}", suggest(.suggestions))]
     UnknownMethod { name: String, suggestions: Vec<String> },

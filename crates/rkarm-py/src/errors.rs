@@ -26,6 +26,7 @@ pub fn interrupted_error<'py>(py: Python<'py>, message: String, partial: Bound<'
 pub fn to_py(py: Python<'_>, e: CoreError) -> PyErr {
     let class = match &e {
         CoreError::MethodFile { .. } => "MethodFileError",
+        CoreError::ModelFile { .. } => "ModelFileError",
         CoreError::UnknownMethod { .. } => "UnknownMethodError",
         CoreError::InvalidArgument { .. } => "InvalidArgumentError",
         CoreError::Callback { .. } => "RkarmError",

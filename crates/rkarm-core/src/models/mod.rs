@@ -62,6 +62,7 @@ pub mod linearize;
 pub mod tree;
 pub mod trig;
 mod two_link;
+pub mod urdf;
 
 #[cfg(test)]
 mod tests;

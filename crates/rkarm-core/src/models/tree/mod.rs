@@ -20,7 +20,7 @@
 //! entry per body; M is dof x dof, row-major.
 
 mod dynamics;
-mod spatial;
+pub(crate) mod spatial;
 #[cfg(test)]
 mod tests;
 

@@ -9,6 +9,7 @@
 
 use std::sync::Mutex;
 
+use numpy::ndarray::Dimension;
 use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
@@ -54,6 +55,31 @@ fn read_array<'py>(py: Python<'py>, name: &str, x: &Bound<'py, PyAny>) -> PyResu
     let arr = convert.call1((x, "float64")).map_err(|e| bad(e.to_string()))?;
     let arr = arr.cast_into::<PyArrayDyn<f64>>().map_err(|e| bad(e.to_string()))?;
     arr.try_readonly().map_err(|e| bad(e.to_string()))
+}
+
+/// NaN and infinite entries refused, the first one named by its place (a
+/// batch's row and entry); the wording of `rkarm.models._checks.floats`,
+/// which leaves this check to the core for the arrays the core reads.
+fn check_finite(py: Python<'_>, name: &str, arr: &PyReadonlyArrayDyn<'_, f64>) -> PyResult<()> {
+    if arr.as_slice().is_ok_and(|s| s.iter().all(|x| x.is_finite())) {
+        return Ok(());
+    }
+    let view = arr.as_array();
+    let Some((index, value)) = view.indexed_iter().find(|(_, x)| !x.is_finite()) else {
+        return Ok(());
+    };
+    let entries: Vec<String> = index.slice().iter().map(|i| i.to_string()).collect();
+    let place = match entries.as_slice() {
+        [] => String::new(),
+        [b, i] => format!(" (batch entry {b}, entry {i})"),
+        many => format!(" (entry {})", many.join(", ")),
+    };
+    let value = if value.is_nan() { "nan".to_string() } else { value.to_string() };
+    Err(rkarm_error(
+        py,
+        "InvalidArgumentError",
+        format!("{name}: entries must be finite, found {value}{place}; replace NaN and inf"),
+    ))
 }
 
 /// The batch size of a state argument of shape (n,) (None) or (B, n) (Some(B)).
@@ -116,6 +142,7 @@ where
             continue;
         };
         let arr = read_array(py, name, x)?;
+        check_finite(py, name, &arr)?;
         let b = batch_of(py, name, arr.shape(), n)?;
         match batch {
             None => {

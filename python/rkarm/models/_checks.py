@@ -31,19 +31,11 @@ R = TypeVar("R")
 def floats(name: str, x: ArrayLike, *, finite: bool = True) -> NDArray[np.float64]:
     """``x`` as a float array; text, booleans and complex numbers are refused, and with ``finite`` NaN and
     infinite entries (the message names ``name`` and the first bad entry)."""
-    if x is None:
-        raise InvalidArgumentError(f"{name}: missing (None); give an array of floats")
-    try:
-        raw = np.asarray(x)
-    except (TypeError, ValueError, OverflowError) as e:  # ragged nesting, objects numpy cannot hold
-        raise InvalidArgumentError(f"{name}: cannot be read as an array of floats ({e})") from None
-    if raw.dtype.kind not in _NUMERIC_KINDS:
-        raise InvalidArgumentError(f"{name}: expected real numbers, got {_kind(raw.dtype)}; give floats")
-    try:
-        v = np.asarray(raw, dtype=np.float64)
-    except (TypeError, ValueError, OverflowError) as e:
-        raise InvalidArgumentError(f"{name}: cannot be read as an array of floats ({e})") from None
-    if finite and not np.all(np.isfinite(v)):
+    if type(x) is np.ndarray and x.dtype == np.float64:  # already what the core reads
+        v = x
+    else:
+        v = _converted(name, x)
+    if finite and not _all_finite(v):
         bad = np.argwhere(~np.isfinite(v))[0]
         if v.ndim == 2:  # a batch of states, one per row
             where = f" (batch entry {int(bad[0])}, entry {int(bad[1])})"
@@ -56,8 +48,30 @@ def floats(name: str, x: ArrayLike, *, finite: bool = True) -> NDArray[np.float6
     return v
 
 
-def optional_floats(name: str, x: ArrayLike | None) -> NDArray[np.float64] | None:
-    return None if x is None else floats(name, x)
+def _converted(name: str, x: ArrayLike) -> NDArray[np.float64]:
+    if x is None:
+        raise InvalidArgumentError(f"{name}: missing (None); give an array of floats")
+    try:
+        raw = np.asarray(x)
+    except (TypeError, ValueError, OverflowError) as e:  # ragged nesting, objects numpy cannot hold
+        raise InvalidArgumentError(f"{name}: cannot be read as an array of floats ({e})") from None
+    if raw.dtype.kind not in _NUMERIC_KINDS:
+        raise InvalidArgumentError(f"{name}: expected real numbers, got {_kind(raw.dtype)}; give floats")
+    try:
+        v = np.asarray(raw, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError) as e:
+        raise InvalidArgumentError(f"{name}: cannot be read as an array of floats ({e})") from None
+    return v
+
+
+def optional_floats(name: str, x: ArrayLike | None, *, finite: bool = True) -> NDArray[np.float64] | None:
+    return None if x is None else floats(name, x, finite=finite)
+
+
+def core_floats(name: str, x: ArrayLike) -> NDArray[np.float64]:
+    """:func:`floats` for an array the core reads as states (shape (n,) or (B, n)): the core refuses
+    NaN and inf itself, in the same words, at a fraction of the cost of a check here."""
+    return floats(name, x, finite=False)
 
 
 def number(name: str, x: Any, *, positive: bool = False) -> float:
@@ -90,12 +104,20 @@ def result_size(what: str, states: NDArray[np.float64], per_state: int) -> None:
 
 def finite_result(what: str, inputs: str, r: R) -> R:
     """The core's result, or :class:`InvalidArgumentError` when finite inputs gave inf or NaN (overflow)."""
-    if isinstance(r, float | np.ndarray) and not np.all(np.isfinite(r)):
+    if isinstance(r, float | np.ndarray) and not _all_finite(r):
         raise InvalidArgumentError(
             f"{what}: the result overflows (inf or NaN) for these finite inputs; reduce the magnitudes of "
             f"{inputs} or of the masses and lengths"
         )
     return r
+
+
+def _all_finite(v: NDArray[np.float64] | float) -> bool:
+    # a finite sum has finite terms (NaN and inf propagate); only a sum that is not decides entry by entry.
+    # np.all's dispatch costs more than the check itself on a single state.
+    if isinstance(v, np.ndarray):
+        return math.isfinite(v.sum()) or bool(np.isfinite(v).all())
+    return math.isfinite(v)
 
 
 def _kind(dtype: np.dtype[Any]) -> str:

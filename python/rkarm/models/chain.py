@@ -19,7 +19,7 @@ from .._checks import flag
 from ..errors import InvalidArgumentError, ShapeError
 from ..systems import BuiltinSystem
 from ._checks import algorithm as _algorithm
-from ._checks import finite_result, floats, number, optional_floats, result_size
+from ._checks import core_floats, finite_result, floats, number, optional_floats, result_size
 
 __all__ = [
     "ALGORITHMS",
@@ -167,7 +167,7 @@ class PlanarChain:
         Row i is the outer end of link i: rows 0..n-2 are the joints after the
         base (which is at the origin), row n-1 is the end effector.
         """
-        return finite_result("positions", "theta", self._core.positions(floats("theta", theta)))
+        return finite_result("positions", "theta", self._core.positions(core_floats("theta", theta)))
 
     def frame_origins(self, theta: ArrayLike) -> NDArray[np.float64]:
         """The points to draw the arm through, in 3-D: the base, then the far end of every link,
@@ -181,47 +181,53 @@ class PlanarChain:
                [1. , 0. , 0. ],
                [1. , 0.5, 0. ]])
         """
-        return finite_result("frame_origins", "theta", self._core.frame_origins(floats("theta", theta)))
+        return finite_result("frame_origins", "theta", self._core.frame_origins(core_floats("theta", theta)))
 
     def end_effector(self, theta: ArrayLike) -> NDArray[np.float64]:
         """The end effector ``sum_j l_j (cos theta_j, sin theta_j)``, shape ``(2,)`` (or ``(B, 2)``)."""
-        return finite_result("end_effector", "theta", self._core.end_effector(floats("theta", theta)))
+        return finite_result("end_effector", "theta", self._core.end_effector(core_floats("theta", theta)))
 
     def velocities(self, theta: ArrayLike, dtheta: ArrayLike) -> NDArray[np.float64]:
         """Velocities of the masses, shape ``(n, 2)`` (or ``(B, n, 2)``)."""
         return finite_result(
-            "velocities", "dtheta", self._core.velocities(floats("theta", theta), floats("dtheta", dtheta))
+            "velocities", "dtheta", self._core.velocities(core_floats("theta", theta), core_floats("dtheta", dtheta))
         )
 
     def kinetic_energy(self, theta: ArrayLike, dtheta: ArrayLike) -> float | NDArray[np.float64]:
         """``sum_i m_i |v_i|^2 / 2``: a float, or shape ``(B,)``."""
         return finite_result(
-            "kinetic_energy", "dtheta", self._core.kinetic_energy(floats("theta", theta), floats("dtheta", dtheta))
+            "kinetic_energy",
+            "dtheta",
+            self._core.kinetic_energy(core_floats("theta", theta), core_floats("dtheta", dtheta)),
         )
 
     def potential_energy(self, theta: ArrayLike) -> float | NDArray[np.float64]:
         """``g sum_i m_i y_i`` (zero at the base height): a float, or shape ``(B,)``."""
-        return finite_result("potential_energy", "theta", self._core.potential_energy(floats("theta", theta)))
+        return finite_result("potential_energy", "theta", self._core.potential_energy(core_floats("theta", theta)))
 
     def energy(self, theta: ArrayLike, dtheta: ArrayLike) -> float | NDArray[np.float64]:
         """Kinetic plus potential energy: a float, or shape ``(B,)``."""
-        return finite_result("energy", "dtheta", self._core.energy(floats("theta", theta), floats("dtheta", dtheta)))
+        return finite_result(
+            "energy", "dtheta", self._core.energy(core_floats("theta", theta), core_floats("dtheta", dtheta))
+        )
 
     # -- the terms of the equations of motion -----------------------------------
 
     def mass_matrix(self, theta: ArrayLike) -> NDArray[np.float64]:
         """``M(theta)``, symmetric positive definite, shape ``(n, n)`` (or ``(B, n, n)``)."""
-        th = floats("theta", theta)
+        th = core_floats("theta", theta)
         result_size("mass_matrix", th, self.n * self.n)
         return finite_result("mass_matrix", "theta", self._core.mass_matrix(th))
 
     def bias(self, theta: ArrayLike, dtheta: ArrayLike) -> NDArray[np.float64]:
         """Coriolis/centrifugal ``c(theta, theta')``, shape ``(n,)`` (or ``(B, n)``)."""
-        return finite_result("bias", "dtheta", self._core.bias(floats("theta", theta), floats("dtheta", dtheta)))
+        return finite_result(
+            "bias", "dtheta", self._core.bias(core_floats("theta", theta), core_floats("dtheta", dtheta))
+        )
 
     def gravity(self, theta: ArrayLike) -> NDArray[np.float64]:
         """Gravity ``G(theta)``, shape ``(n,)`` (or ``(B, n)``)."""
-        return finite_result("gravity", "theta", self._core.gravity(floats("theta", theta)))
+        return finite_result("gravity", "theta", self._core.gravity(core_floats("theta", theta)))
 
     def forward_dynamics(
         self, theta: ArrayLike, dtheta: ArrayLike, tau: ArrayLike | None = None, algorithm: Algorithm = "auto"
@@ -240,16 +246,20 @@ class PlanarChain:
             links, the recursion otherwise (the fastest at every n measured,
             ``docs/models.md``).
         """
-        th, alg = floats("theta", theta), _algorithm(algorithm, ALGORITHMS)
+        th, alg = core_floats("theta", theta), _algorithm(algorithm, ALGORITHMS)
         if alg == "cholesky":
             result_size("forward_dynamics (cholesky)", th, self.n * self.n)
-        dd = self._core.forward_dynamics(th, floats("dtheta", dtheta), optional_floats("tau", tau), alg)
+        dd = self._core.forward_dynamics(
+            th, core_floats("dtheta", dtheta), optional_floats("tau", tau, finite=False), alg
+        )
         return finite_result("forward_dynamics", "dtheta and tau", dd)
 
     def inverse_dynamics(self, theta: ArrayLike, dtheta: ArrayLike, ddtheta: ArrayLike) -> NDArray[np.float64]:
         """``tau = M theta'' + c + G`` by the O(n) Newton-Euler recursion (in closed form for two links),
         shape ``(n,)`` (or ``(B, n)``)."""
-        tau = self._core.inverse_dynamics(floats("theta", theta), floats("dtheta", dtheta), floats("ddtheta", ddtheta))
+        tau = self._core.inverse_dynamics(
+            core_floats("theta", theta), core_floats("dtheta", dtheta), core_floats("ddtheta", ddtheta)
+        )
         return finite_result("inverse_dynamics", "dtheta and ddtheta", tau)
 
     # -- linearisation ----------------------------------------------------------
@@ -280,29 +290,31 @@ class PlanarChain:
     def _jacobian(
         self, which: str, size: int, theta: ArrayLike, dtheta: ArrayLike, tau: ArrayLike | None, algorithm: str
     ) -> NDArray[np.float64]:
-        th, alg = floats("theta", theta), _algorithm(algorithm, ALGORITHMS)
+        th, alg = core_floats("theta", theta), _algorithm(algorithm, ALGORITHMS)
         result_size(which, th, size)
         core_jacobian = getattr(self._core, which)
-        jac: NDArray[np.float64] = core_jacobian(th, floats("dtheta", dtheta), optional_floats("tau", tau), alg)
+        jac: NDArray[np.float64] = core_jacobian(
+            th, core_floats("dtheta", dtheta), optional_floats("tau", tau, finite=False), alg
+        )
         return finite_result(which, "dtheta and tau", jac)
 
     # -- coordinates ------------------------------------------------------------
 
     def to_relative(self, theta: ArrayLike) -> NDArray[np.float64]:
         """Absolute angles (rates, accelerations) to relative joint ones, see :func:`absolute_to_relative`."""
-        return _core.chain_convert("absolute-to-relative", floats("theta", theta), self.n, "theta")
+        return _core.chain_convert("absolute-to-relative", core_floats("theta", theta), self.n, "theta")
 
     def to_absolute(self, q: ArrayLike) -> NDArray[np.float64]:
         """Relative joint angles (rates, accelerations) to absolute ones, see :func:`relative_to_absolute`."""
-        return _core.chain_convert("relative-to-absolute", floats("q", q), self.n, "q")
+        return _core.chain_convert("relative-to-absolute", core_floats("q", q), self.n, "q")
 
     def torque_to_absolute(self, torque: ArrayLike) -> NDArray[np.float64]:
         """Joint torques to absolute generalized forces, see :func:`torque_relative_to_absolute`."""
-        return _core.chain_convert("torque-relative-to-absolute", floats("torque", torque), self.n, "torque")
+        return _core.chain_convert("torque-relative-to-absolute", core_floats("torque", torque), self.n, "torque")
 
     def torque_to_relative(self, tau: ArrayLike) -> NDArray[np.float64]:
         """Absolute generalized forces to joint torques, see :func:`torque_absolute_to_relative`."""
-        return _core.chain_convert("torque-absolute-to-relative", floats("tau", tau), self.n, "tau")
+        return _core.chain_convert("torque-absolute-to-relative", core_floats("tau", tau), self.n, "tau")
 
     # -- as a system ------------------------------------------------------------
 

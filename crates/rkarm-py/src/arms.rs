@@ -11,16 +11,18 @@
 
 use crate::errors::rkarm_error;
 use crate::models::CorePlanarChain;
+use crate::tree::CoreRigidBodyTree;
 use pyo3::prelude::*;
 use rkarm_core::control::{ClosedLoop, Controller};
 use rkarm_core::integrate::system::OdeSystem;
-use rkarm_core::models::PlanarChain;
-use rkarm_core::Result;
+use rkarm_core::models::{PlanarChain, RigidBodyTree};
+use rkarm_core::{CoreError, Result};
 
 /// A core arm model, of any kind the binding knows.
 #[derive(Debug, Clone)]
 pub enum AnyArm {
     Planar(PlanarChain),
+    Tree(RigidBodyTree),
 }
 
 impl AnyArm {
@@ -29,11 +31,14 @@ impl AnyArm {
         if let Ok(chain) = obj.cast::<CorePlanarChain>() {
             return Ok(AnyArm::Planar(chain.borrow().chain.clone()));
         }
+        if let Ok(tree) = obj.cast::<CoreRigidBodyTree>() {
+            return Ok(AnyArm::Tree(tree.borrow().tree.clone()));
+        }
         let kind = obj.get_type().name().map_or_else(|_| "?".to_string(), |n| n.to_string());
         Err(rkarm_error(
             obj.py(),
             "InvalidArgumentError",
-            format!("{what}: a {kind} is not one of the core's arm models (CorePlanarChain)"),
+            format!("{what}: a {kind} is not one of the core's arm models (CorePlanarChain, CoreRigidBodyTree)"),
         ))
     }
 
@@ -41,6 +46,7 @@ impl AnyArm {
     pub fn dof(&self) -> usize {
         match self {
             AnyArm::Planar(chain) => chain.n(),
+            AnyArm::Tree(tree) => tree.dof(),
         }
     }
 }
@@ -49,6 +55,7 @@ impl AnyArm {
 #[derive(Debug, Clone)]
 pub enum ArmLoop {
     Planar(ClosedLoop<PlanarChain>),
+    Tree(ClosedLoop<RigidBodyTree>),
 }
 
 /// `$body` with `$l` bound to the `ClosedLoop<M>` inside the `ArmLoop` `$arm_loop` (by reference
@@ -57,6 +64,7 @@ macro_rules! with_arm_loop {
     ($arm_loop:expr, $l:ident => $body:expr) => {
         match $arm_loop {
             $crate::arms::ArmLoop::Planar($l) => $body,
+            $crate::arms::ArmLoop::Tree($l) => $body,
         }
     };
 }
@@ -66,13 +74,27 @@ impl ArmLoop {
     /// The plant under `controller`, whose model (if any) must be of the plant's kind.
     pub fn new(plant: AnyArm, controller: Controller<AnyArm>) -> Result<ArmLoop> {
         let Controller { law, reference, torque_limit, period, model } = controller;
+        let mismatch = || {
+            CoreError::invalid("controller.model", "the controller's model must be of the plant's kind (a planar chain for a planar chain, a tree for a tree)")
+        };
         match plant {
             AnyArm::Planar(plant) => {
-                let model = model.map(|m| match m {
-                    AnyArm::Planar(m) => m,
-                });
+                let model = match model {
+                    None => None,
+                    Some(AnyArm::Planar(m)) => Some(m),
+                    Some(_) => return Err(mismatch()),
+                };
                 let controller = Controller { law, reference, torque_limit, period, model };
                 Ok(ArmLoop::Planar(ClosedLoop::new(plant, controller)?))
+            }
+            AnyArm::Tree(plant) => {
+                let model = match model {
+                    None => None,
+                    Some(AnyArm::Tree(m)) => Some(m),
+                    Some(_) => return Err(mismatch()),
+                };
+                let controller = Controller { law, reference, torque_limit, period, model };
+                Ok(ArmLoop::Tree(ClosedLoop::new(plant, controller)?))
             }
         }
     }
@@ -86,6 +108,7 @@ impl ArmLoop {
     pub fn with_law(&self, law: rkarm_core::control::Law) -> Result<ArmLoop> {
         Ok(match self {
             ArmLoop::Planar(l) => ArmLoop::Planar(l.with_law(law)?),
+            ArmLoop::Tree(l) => ArmLoop::Tree(l.with_law(law)?),
         })
     }
 
@@ -98,6 +121,7 @@ impl ArmLoop {
     pub fn with_max_rate(self, max_rate: f64) -> ArmLoop {
         match self {
             ArmLoop::Planar(l) => ArmLoop::Planar(l.with_max_rate(max_rate)),
+            ArmLoop::Tree(l) => ArmLoop::Tree(l.with_max_rate(max_rate)),
         }
     }
 }

@@ -13,9 +13,12 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rkarm_core::control::law::GainRule;
 use rkarm_core::control::metrics::joint_metrics;
-use rkarm_core::control::{simulate_limited, BatchOptions, BatchRun, Controller, Law, Reference, Stepping, Trajectory};
+use rkarm_core::control::{
+    simulate_limited, BatchOptions, BatchRun, ClosedLoop, Controller, Law, Reference, Stepping, Trajectory,
+};
 use rkarm_core::integrate::adaptive::AdaptiveOptions;
 use rkarm_core::integrate::driver::Status;
+use rkarm_core::models::ArmModel;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
@@ -338,13 +341,62 @@ pub fn simulate_batch<'py>(
 ) -> PyResult<Bound<'py, CoreBatch>> {
     guarded(py, || {
         let stepping = stepping_from(py, h, adaptive)?;
+        let ts = t_eval.map(|t| t.as_array().to_vec());
+        let spec = BatchSpec { method, span: (t0, t1), u0, stepping, t_eval: ts, threads, progress };
         // a batch runs one kind of arm (the core's batch is generic over it)
-        let systems: Vec<_> = loops
-            .iter()
-            .map(|l| match &l.inner {
-                ArmLoop::Planar(l) => l.clone(),
+        match loops.first().map(|l| &l.inner) {
+            Some(ArmLoop::Tree(_)) => {
+                let systems = same_kind(py, &loops, |l| match l {
+                    ArmLoop::Tree(l) => Some(l),
+                    _ => None,
+                })?;
+                run_batch(py, systems, spec)
+            }
+            _ => {
+                let systems = same_kind(py, &loops, |l| match l {
+                    ArmLoop::Planar(l) => Some(l),
+                    _ => None,
+                })?;
+                run_batch(py, systems, spec)
+            }
+        }
+    })
+}
+
+/// What a batch runs besides its closed loops.
+struct BatchSpec<'a, 'py> {
+    method: &'a CoreMethod,
+    span: (f64, f64),
+    u0: PyReadonlyArray2<'py, f64>,
+    stepping: Stepping,
+    t_eval: Option<Vec<f64>>,
+    threads: usize,
+    progress: Option<Bound<'py, PyAny>>,
+}
+
+/// The closed loops of a batch, all of the first one's kind.
+fn same_kind<M: ArmModel>(
+    py: Python<'_>,
+    loops: &[PyRef<'_, CoreClosedLoop>],
+    pick: impl Fn(&ArmLoop) -> Option<&ClosedLoop<M>>,
+) -> PyResult<Vec<ClosedLoop<M>>> {
+    loops
+        .iter()
+        .map(|l| {
+            pick(&l.inner).cloned().ok_or_else(|| {
+                rkarm_error(py, "InvalidArgumentError", "every run of a batch needs the same kind of arm".into())
             })
-            .collect();
+        })
+        .collect()
+}
+
+fn run_batch<'py, M: ArmModel>(
+    py: Python<'py>,
+    systems: Vec<ClosedLoop<M>>,
+    spec: BatchSpec<'_, 'py>,
+) -> PyResult<Bound<'py, CoreBatch>> {
+    let BatchSpec { method, span: (t0, t1), u0, stepping, t_eval: ts, threads, progress } = spec;
+    {
         let n = systems.first().map_or(0, |s| s.n());
         if systems.iter().any(|s| s.n() != n) {
             return Err(rkarm_error(py, "ShapeError", "every run of a batch needs the same number of links".into()));
@@ -358,7 +410,6 @@ pub fn simulate_batch<'py>(
             ));
         }
         let u0s: Vec<Vec<f64>> = u0.as_array().rows().into_iter().map(|r| r.to_vec()).collect();
-        let ts = t_eval.map(|t| t.as_array().to_vec());
         let scheme = method.scheme.clone();
         let (abort, done) = (AtomicBool::new(false), AtomicUsize::new(0));
         let mut interrupt: Option<PyErr> = None;
@@ -415,7 +466,7 @@ pub fn simulate_batch<'py>(
             return Err(interrupted_error(py, message, d.into_any())?);
         }
         Ok(d)
-    })
+    }
 }
 
 fn stepping_from(py: Python<'_>, h: Option<f64>, adaptive: Option<AdaptiveSpec>) -> PyResult<Stepping> {

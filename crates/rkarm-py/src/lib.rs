@@ -11,6 +11,7 @@ mod models;
 mod solve;
 mod solver;
 mod systems;
+mod tree;
 
 use pyo3::prelude::*;
 
@@ -21,6 +22,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<solve::DenseSolution>()?;
     m.add_class::<solver::CoreSolver>()?;
     m.add_class::<models::CorePlanarChain>()?;
+    m.add_class::<tree::CoreRigidBodyTree>()?;
     m.add_class::<control::CoreClosedLoop>()?;
     m.add_class::<control::CoreTrajectory>()?;
     m.add_class::<control::CoreBatch>()?;

@@ -40,7 +40,11 @@ fn shape_error(py: Python<'_>, message: String) -> PyErr {
 
 /// `x` as a C-contiguous float64 array, borrowed for the call (converted if
 /// it is not one already). The error names `name`.
-fn read_array<'py>(py: Python<'py>, name: &str, x: &Bound<'py, PyAny>) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
+pub(crate) fn read_array<'py>(
+    py: Python<'py>,
+    name: &str,
+    x: &Bound<'py, PyAny>,
+) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
     if let Ok(a) = x.cast::<PyArrayDyn<f64>>() {
         if a.is_c_contiguous() {
             if let Ok(ro) = a.try_readonly() {
@@ -123,7 +127,7 @@ fn at_entry(e: CoreError, batch: Option<usize>, b: usize) -> CoreError {
 /// Apply `f` to every state of the K arguments `inputs` (each of per-state
 /// length n; `None` stands for zeros) and collect the results, `tail` per
 /// state, into a new array of shape (B, *tail) or (*tail) for one state.
-fn map_states<'py, const K: usize, F>(
+pub(crate) fn map_states<'py, const K: usize, F>(
     py: Python<'py>,
     n: usize,
     inputs: [(&str, Option<&Bound<'py, PyAny>>); K],

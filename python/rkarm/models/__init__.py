@@ -7,6 +7,8 @@
   Lagrange's equations ``M(theta) theta'' + c(theta, theta') + G(theta) = tau``,
   forward dynamics by an O(n) recursion (by default, and in closed form for two
   links) or by Cholesky (O(n^3)).
+- :class:`RigidBodyTree`: a 3-D arm (a kinematic tree of rigid bodies) read from URDF,
+  Featherstone's recursions in joint coordinates.
 - :class:`LinearArm`: the reduced linear 2-link arm of Senthilkumar (2008),
   Ponalagusamy & Senthilkumar (2009) and Muthukrishnan et al. (2012), with its
   closed-form solution for any parameters.
@@ -32,19 +34,23 @@ from .chain import (
     torque_relative_to_absolute,
 )
 from .linear import PRINTED, ClosedForm, JointSolution, LinearArm, PrintedValue, compare_printed
+from .tree import ROBOTS, JointInfo, RigidBodyTree
 from .twolink import TwoLinkArm, TwoLinkTerms, printed_terms
 
 __all__ = [
     "ALGORITHMS",
     "CORE_ARMS",
     "PRINTED",
+    "ROBOTS",
     "ArmModel",
     "ArmSystem",
     "ClosedForm",
+    "JointInfo",
     "JointSolution",
     "LinearArm",
     "PlanarChain",
     "PrintedValue",
+    "RigidBodyTree",
     "TwoLinkArm",
     "TwoLinkTerms",
     "absolute_to_relative",

@@ -21,7 +21,7 @@ from .. import _core
 from ..errors import InvalidArgumentError
 
 #: The core's arm models that its closed loop runs (the ``_core`` of an :class:`ArmModel`).
-CORE_ARMS: tuple[type, ...] = (_core.CorePlanarChain,)
+CORE_ARMS: tuple[type, ...] = (_core.CorePlanarChain, _core.CoreRigidBodyTree)
 
 
 @runtime_checkable

@@ -26,7 +26,7 @@ mod tests;
 
 pub use dynamics::TreeWorkspace;
 
-use super::{Scalar, STANDARD_GRAVITY};
+use super::{ArmModel, Scalar, STANDARD_GRAVITY};
 use crate::error::{CoreError, Result};
 use spatial::{RigidInertia, M3};
 
@@ -298,5 +298,28 @@ impl RigidBodyTree {
             out.push(pose);
         }
         Ok(out)
+    }
+    /// The potential energy `-sum_i m_i g . c_i(q)` (c_i each body's centre
+    /// of mass in the base frame), zero at the base origin.
+    pub fn potential_energy(&self, q: &[f64]) -> Result<f64> {
+        let poses = self.forward_kinematics(q)?;
+        Ok(self
+            .bodies
+            .iter()
+            .zip(&poses)
+            .map(|(b, pose)| {
+                let c = spatial::add(pose.translation, spatial::mv(&pose.rotation, b.inertial.com));
+                -b.inertial.mass * spatial::dot(self.gravity, c)
+            })
+            .sum())
+    }
+
+    /// The kinetic energy `qd^T M(q) qd / 2`.
+    pub fn kinetic_energy(&self, q: &[f64], qd: &[f64], ws: &mut TreeWorkspace<f64>) -> Result<f64> {
+        super::chain::check_len("dtheta", qd, self.dof())?;
+        let n = self.dof();
+        let mut m = vec![0.0; n * n];
+        self.mass_matrix(q, &mut m, ws)?;
+        Ok(0.5 * (0..n).map(|i| qd[i] * (0..n).map(|j| m[i * n + j] * qd[j]).sum::<f64>()).sum::<f64>())
     }
 }

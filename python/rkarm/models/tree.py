@@ -1,0 +1,189 @@
+"""3-D arms: :class:`RigidBodyTree`, a kinematic tree of rigid bodies read from URDF.
+
+Revolute, continuous and prismatic joints; fixed joints merged into their parent's inertial.
+The dynamics are Featherstone's recursions in the core (RNEA for the inverse dynamics, the bias
+and gravity, CRBA for the mass matrix, ABA for the forward dynamics; Featherstone, *Rigid Body
+Dynamics Algorithms*, 2008), in joint coordinates ``q`` (relative, as URDF declares them).
+It is an :class:`~rkarm.models.ArmModel`: :func:`rkarm.simulate`, the controllers and batches take it.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .. import _core
+from ..errors import InvalidArgumentError
+from ._checks import core_floats, finite_result, floats
+
+__all__ = ["ROBOTS", "JointInfo", "RigidBodyTree"]
+
+#: The robots shipped with rkarm (URDF files in ``rkarm/robots``), by name: what each file is from.
+ROBOTS: dict[str, str] = {
+    "puma560": "Unimation PUMA 560, Armstrong, Khatib & Burdick (1986) as Corke tabulates it (6 joints)",
+}
+
+
+@dataclass(frozen=True)
+class JointInfo:
+    """A joint as its URDF declares it: limits (``-inf``/``inf`` where none is declared, as for a
+    continuous joint), the effort and velocity limits (``inf`` if none), damping and friction."""
+
+    name: str
+    lower: float
+    upper: float
+    effort: float
+    velocity: float
+    damping: float
+    friction: float
+
+
+def robot_path(name: str) -> Path:
+    """The URDF file of a shipped robot (see :data:`ROBOTS`)."""
+    return Path(__file__).resolve().parent.parent / "robots" / f"{name}.urdf"
+
+
+class RigidBodyTree:
+    """A kinematic tree of rigid bodies: ``M(q) q'' + c(q, q') + G(q) = tau``.
+
+    Build it with :meth:`from_urdf`. Shapes: ``q``, ``dq``, ``ddq``, ``tau`` are ``(n,)`` or
+    ``(B, n)`` for a batch of ``B`` states; the arm-model methods name them ``theta``,
+    ``dtheta``, ``ddtheta`` as every arm does.
+
+    """
+
+    def __init__(self, core: Any) -> None:
+        if not isinstance(core, _core.CoreRigidBodyTree):
+            raise InvalidArgumentError("RigidBodyTree: build it with RigidBodyTree.from_urdf(path)")
+        self._core = core
+
+    @classmethod
+    def from_urdf(
+        cls,
+        path: str | os.PathLike[str],
+        *,
+        base_link: str | None = None,
+        tip_links: list[str] | None = None,
+        gravity: ArrayLike = (0.0, 0.0, -9.81),
+    ) -> RigidBodyTree:
+        """The tree a URDF file describes.
+
+        Parameters
+        ----------
+        path : path of the URDF file.
+        base_link : the fixed root link (default: the one link that is no joint's child).
+        tip_links : keep only the links on the paths from the base to these (default: all).
+        gravity : shape (3,), the acceleration of gravity in the base link's frame (m/s^2).
+
+        Raises
+        ------
+        rkarm.errors.ModelFileError
+            The file cannot be read or parsed, or describes what the tree cannot hold (a floating,
+            planar or spherical joint, a mimic joint, a loop, a link with two parents, a zero axis,
+            a joint that moves no mass); the message names the file and the element.
+        """
+        g = floats("gravity", gravity)
+        if g.shape != (3,):
+            raise InvalidArgumentError(f"gravity: expected 3 numbers (x, y, z), got shape {g.shape}")
+        if tip_links is not None and (isinstance(tip_links, str) or not all(isinstance(t, str) for t in tip_links)):
+            raise InvalidArgumentError(f"tip_links: expected a list of link names, got {tip_links!r}")
+        if base_link is not None and not isinstance(base_link, str):
+            raise InvalidArgumentError(f"base_link: expected a link name, got {base_link!r}")
+        core = _core.CoreRigidBodyTree.from_urdf(os.fspath(path), base_link, tip_links, [float(x) for x in g])
+        return cls(core)
+
+    @classmethod
+    def robot(cls, name: str) -> RigidBodyTree:
+        """A robot shipped with rkarm (:data:`ROBOTS`), gravity along ``-z`` of its base."""
+        if name not in ROBOTS:
+            raise InvalidArgumentError(f"robot: no shipped robot is named {name!r}; the robots are {', '.join(ROBOTS)}")
+        return cls.from_urdf(robot_path(name))
+
+    # -- parameters -------------------------------------------------------------
+
+    @property
+    def n(self) -> int:
+        """Degrees of freedom (moving joints)."""
+        return int(self._core.n)
+
+    @property
+    def name(self) -> str:
+        """The robot's name."""
+        return str(self._core.name)
+
+    @property
+    def masses(self) -> NDArray[np.float64]:
+        """Each moving body's mass with its fixed links merged in, shape ``(n,)``."""
+        return np.array(self._core.masses)
+
+    @property
+    def joints(self) -> list[JointInfo]:
+        """The moving joints in the order of ``q``."""
+        return [JointInfo(*j) for j in self._core.joints]
+
+    @property
+    def joint_names(self) -> list[str]:
+        """The moving joints' names in the order of ``q``."""
+        return [j[0] for j in self._core.joints]
+
+    @property
+    def gravity_vector(self) -> NDArray[np.float64]:
+        """Gravity in the base frame, shape ``(3,)``."""
+        return np.array(self._core.gravity_vector)
+
+    def __repr__(self) -> str:
+        return f"RigidBodyTree({self.name!r}, n={self.n}, joints={self.joint_names})"
+
+    # -- kinematics and energy --------------------------------------------------
+
+    def frame_origins(self, theta: ArrayLike) -> NDArray[np.float64]:
+        """The base, then each moving body's frame origin, shape ``(n + 1, 3)`` (or ``(B, n + 1, 3)``)."""
+        return finite_result("frame_origins", "theta", self._core.frame_origins(core_floats("theta", theta)))
+
+    def kinetic_energy(self, theta: ArrayLike, dtheta: ArrayLike) -> float | NDArray[np.float64]:
+        """``q'^T M(q) q' / 2``: a float, or shape ``(B,)``."""
+        t, d = core_floats("theta", theta), core_floats("dtheta", dtheta)
+        return finite_result("kinetic_energy", "dtheta", self._core.kinetic_energy(t, d))
+
+    def potential_energy(self, theta: ArrayLike) -> float | NDArray[np.float64]:
+        """``-sum_i m_i g . c_i(q)`` (c_i each body's centre of mass): a float, or shape ``(B,)``."""
+        return finite_result("potential_energy", "theta", self._core.potential_energy(core_floats("theta", theta)))
+
+    def energy(self, theta: ArrayLike, dtheta: ArrayLike) -> float | NDArray[np.float64]:
+        """Kinetic plus potential energy: a float, or shape ``(B,)``."""
+        t, d = core_floats("theta", theta), core_floats("dtheta", dtheta)
+        return finite_result("energy", "dtheta", self._core.energy(t, d))
+
+    # -- the terms of the equations of motion -----------------------------------
+
+    def mass_matrix(self, theta: ArrayLike) -> NDArray[np.float64]:
+        """``M(q)`` by the composite-rigid-body algorithm, shape ``(n, n)`` (or ``(B, n, n)``)."""
+        return finite_result("mass_matrix", "theta", self._core.mass_matrix(core_floats("theta", theta)))
+
+    def bias(self, theta: ArrayLike, dtheta: ArrayLike) -> NDArray[np.float64]:
+        """Coriolis and centrifugal terms ``c(q, q')``, shape ``(n,)`` (or ``(B, n)``)."""
+        t, d = core_floats("theta", theta), core_floats("dtheta", dtheta)
+        return finite_result("bias", "dtheta", self._core.bias(t, d))
+
+    def gravity(self, theta: ArrayLike) -> NDArray[np.float64]:
+        """``G(q)``, shape ``(n,)`` (or ``(B, n)``)."""
+        return finite_result("gravity", "theta", self._core.gravity(core_floats("theta", theta)))
+
+    def forward_dynamics(
+        self, theta: ArrayLike, dtheta: ArrayLike, tau: ArrayLike | None = None
+    ) -> NDArray[np.float64]:
+        """``q'' = M^-1 (tau - c - G)`` by the articulated-body algorithm (O(n)), ``tau`` zero by
+        default; shape ``(n,)`` (or ``(B, n)``)."""
+        t, d = core_floats("theta", theta), core_floats("dtheta", dtheta)
+        u = None if tau is None else core_floats("tau", tau)
+        return finite_result("forward_dynamics", "dtheta and tau", self._core.forward_dynamics(t, d, u))
+
+    def inverse_dynamics(self, theta: ArrayLike, dtheta: ArrayLike, ddtheta: ArrayLike) -> NDArray[np.float64]:
+        """``tau = M q'' + c + G`` by the recursive Newton-Euler algorithm, shape ``(n,)`` (or ``(B, n)``)."""
+        t, d, dd = core_floats("theta", theta), core_floats("dtheta", dtheta), core_floats("ddtheta", ddtheta)
+        return finite_result("inverse_dynamics", "dtheta and ddtheta", self._core.inverse_dynamics(t, d, dd))

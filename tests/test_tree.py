@@ -1,0 +1,247 @@
+"""rkarm.models.RigidBodyTree from URDF. References: Pinocchio (an independent implementation of
+the same algorithms, reading the same file) for M, the inverse and forward dynamics and gravity;
+energy conservation of free motion integrated by SciPy's DOP853 at tight tolerance; a PD +
+gravity closed loop integrated by SciPy from the law written here in numpy."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.integrate import solve_ivp
+
+import rkarm
+from rkarm.control import ComputedTorque, PDGravity
+from rkarm.errors import InvalidArgumentError, ModelFileError
+from rkarm.methods import method as find_method
+from rkarm.models import RigidBodyTree, check_arm
+
+
+def _inertial(rng: np.random.Generator) -> str:
+    # a physical inertia: principal moments that satisfy the triangle inequality, rotated by rpy
+    a, b = rng.uniform(0.01, 0.05, 2)
+    c = rng.uniform(abs(a - b) + 0.005, a + b - 0.001)
+    xyz, rpy = rng.uniform(-0.1, 0.1, 3), rng.uniform(-1, 1, 3)
+    R = pin.rpy.rpyToMatrix(*rpy)
+    inertia = R @ np.diag([a, b, c]) @ R.T
+    return (
+        f'<inertial><origin xyz="{xyz[0]} {xyz[1]} {xyz[2]}" rpy="0 0 0"/>'
+        f'<mass value="{rng.uniform(0.5, 3.0)}"/>'
+        f'<inertia ixx="{inertia[0, 0]}" ixy="{inertia[0, 1]}" ixz="{inertia[0, 2]}" iyy="{inertia[1, 1]}" '
+        f'iyz="{inertia[1, 2]}" izz="{inertia[2, 2]}"/></inertial>'
+    )
+
+
+def random_arm_urdf(seed: int) -> str:
+    """A 7-joint 3-D arm with a branch: revolute, continuous and prismatic joints about random axes
+    at random origins (xyz and rpy), full inertia tensors off the link origins, and a fixed tool."""
+    rng = np.random.default_rng(seed)
+    kinds = ["revolute", "continuous", "revolute", "prismatic", "revolute", "revolute", "continuous"]
+    parents = ["base", "l0", "l1", "l2", "l3", "l4", "l2"]  # l6 branches off l2
+    parts = ['<link name="base"/>']
+    for i, (kind, parent) in enumerate(zip(kinds, parents, strict=True)):
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        xyz, rpy = rng.uniform(-0.3, 0.3, 3), rng.uniform(-1.5, 1.5, 3)
+        limit = '<limit lower="-2" upper="2" effort="80" velocity="3"/>' if kind != "continuous" else ""
+        parts.append(f'<link name="l{i}">{_inertial(rng)}</link>')
+        parts.append(
+            f'<joint name="j{i}" type="{kind}"><parent link="{parent}"/><child link="l{i}"/>'
+            f'<origin xyz="{xyz[0]} {xyz[1]} {xyz[2]}" rpy="{rpy[0]} {rpy[1]} {rpy[2]}"/>'
+            f'<axis xyz="{axis[0]} {axis[1]} {axis[2]}"/>{limit}</joint>'
+        )
+    parts.append(f'<link name="tool">{_inertial(rng)}</link>')
+    parts.append(
+        '<joint name="mount" type="fixed"><parent link="l5"/><child link="tool"/>'
+        '<origin xyz="0.1 0.05 0.2" rpy="0.3 -0.2 0.5"/></joint>'
+    )
+    return f'<?xml version="1.0"?><robot name="random{seed}">{"".join(parts)}</robot>'
+
+
+@pytest.fixture(scope="module", params=[1, 2, 3])
+def arms(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped-def]
+    path = tmp_path_factory.mktemp("urdf") / f"arm{request.param}.urdf"
+    path.write_text(random_arm_urdf(request.param))
+    ours = RigidBodyTree.from_urdf(path)
+    model = pin.buildModelFromUrdf(str(path))
+    return ours, model
+
+
+def pin_order(ours: RigidBodyTree, model: pin.Model) -> np.ndarray:
+    """Our joint index of each of Pinocchio's velocity coordinates."""
+    names = ours.joint_names
+    return np.array([names.index(model.names[j]) for j in range(1, model.njoints)])
+
+
+def pin_q(model: pin.Model, order: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Pinocchio's configuration of our joint coordinates (a continuous joint is (cos, sin))."""
+    out = np.zeros(model.nq)
+    for j in range(1, model.njoints):
+        joint, x = model.joints[j], q[order[j - 1]]
+        out[joint.idx_q : joint.idx_q + joint.nq] = [np.cos(x), np.sin(x)] if joint.nq == 2 else [x]
+    return out
+
+
+def test_dynamics_match_pinocchio(arms) -> None:  # type: ignore[no-untyped-def]
+    ours, model = arms
+    data = model.createData()
+    assert ours.n == model.nv == 7
+    order = pin_order(ours, model)
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        q, v, a, tau = (rng.uniform(-1.5, 1.5, 7) for _ in range(4))
+        qp, vp, ap, taup = pin_q(model, order, q), v[order], a[order], tau[order]
+        M = pin.crba(model, data, qp)
+        M = np.triu(M) + np.triu(M, 1).T  # Pinocchio fills the upper triangle
+        scale = np.abs(M).max()
+        np.testing.assert_allclose(ours.mass_matrix(q)[np.ix_(order, order)], M, rtol=1e-10, atol=1e-12 * scale)
+        rnea = pin.rnea(model, data, qp, vp, ap)
+        np.testing.assert_allclose(ours.inverse_dynamics(q, v, a)[order], rnea, rtol=1e-10, atol=1e-10)
+        aba = pin.aba(model, data, qp, vp, taup)
+        np.testing.assert_allclose(ours.forward_dynamics(q, v, tau)[order], aba, rtol=1e-10, atol=1e-9)
+        grav = pin.computeGeneralizedGravity(model, data, qp)
+        np.testing.assert_allclose(ours.gravity(q)[order], grav, rtol=1e-10, atol=1e-10)
+
+
+def test_identities_and_batches(arms) -> None:  # type: ignore[no-untyped-def]
+    ours, _ = arms
+    rng = np.random.default_rng(5)
+    q, v, tau = rng.uniform(-1, 1, (3, 4, 7))
+    a = ours.forward_dynamics(q, v, tau)
+    assert a.shape == (4, 7)
+    np.testing.assert_allclose(ours.inverse_dynamics(q, v, a), tau, atol=1e-10)
+    M = ours.mass_matrix(q)
+    lhs = np.einsum("bij,bj->bi", M, a) + ours.bias(q, v) + ours.gravity(q)
+    np.testing.assert_allclose(lhs, tau, atol=1e-10)
+    for k in range(4):  # a batch is its states one by one
+        np.testing.assert_array_equal(ours.forward_dynamics(q[k], v[k], tau[k]), a[k])
+    assert ours.frame_origins(q).shape == (4, 8, 3)
+
+
+def test_free_motion_conserves_energy(arms) -> None:  # type: ignore[no-untyped-def]
+    ours, _ = arms
+    q0, v0 = np.full(7, 0.3), np.linspace(-1, 1, 7)
+
+    def f(t: float, y: np.ndarray) -> np.ndarray:
+        return np.concatenate([y[7:], ours.forward_dynamics(y[:7], y[7:])])
+
+    sol = solve_ivp(f, (0.0, 2.0), np.concatenate([q0, v0]), method="DOP853", rtol=1e-12, atol=1e-12)
+    e = np.array([ours.energy(y[:7], y[7:]) for y in sol.y.T])
+    assert sol.success and np.abs(e - e[0]).max() < 1e-8 * max(1.0, abs(e[0]))
+    # the energy is the kinetic energy of the motion, not a constant: it moved
+    assert np.abs(sol.y[:7, -1] - q0).max() > 0.1
+
+
+def test_closed_loop_runs_on_a_tree(arms) -> None:  # type: ignore[no-untyped-def]
+    ours, _ = arms
+    check_arm("arm", ours)
+    target = np.linspace(-0.4, 0.4, 7)
+    kp, kd = 60.0, 15.0
+    tr = rkarm.simulate(ours, PDGravity(target=target, kp=kp, kd=kd), (0.0, 1.0), theta0=np.zeros(7), h=1e-3)
+
+    def f(t: float, y: np.ndarray) -> np.ndarray:
+        q, v = y[:7], y[7:]
+        tau = kp * (target - q) - kd * v + ours.gravity(q)
+        return np.concatenate([v, ours.forward_dynamics(q, v, tau)])
+
+    ref = solve_ivp(f, (0.0, 1.0), np.zeros(14), method="DOP853", rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(tr.theta[-1], ref.y[:7, -1], atol=1e-9)
+    np.testing.assert_allclose(tr.dtheta[-1], ref.y[7:, -1], atol=1e-8)
+    # computed torque on the tree makes the error obey e'' + Kd e' + Kp e = 0 whatever the arm
+    ct = rkarm.simulate(ours, ComputedTorque(target=target, kp=kp, kd=kd), (0.0, 1.0), theta0=np.zeros(7), h=1e-3)
+    w = np.sqrt(kp - kd**2 / 4) if kd**2 < 4 * kp else None
+    assert w is not None
+    t = ct.t[-1]
+    e = np.exp(-kd / 2 * t) * (np.cos(w * t) + kd / (2 * w) * np.sin(w * t)) * (0 - target)
+    np.testing.assert_allclose(target - ct.theta[-1], -e, atol=1e-7)
+
+
+def test_batches_run_on_a_tree(arms) -> None:  # type: ignore[no-untyped-def]
+    """The core's batch (what rkarm.simulate_batch runs) on a tree: each run is its single run, bit for bit."""
+    from rkarm import _core
+
+    ours, _ = arms
+    target = np.linspace(-0.4, 0.4, 7)
+    runs = [PDGravity(target=target, kp=kp, kd=10.0) for kp in (20.0, 40.0, 80.0)]
+    loops = [ctl._core_loop(ours, np.zeros(7)) for ctl in runs]
+    u0 = np.zeros((3, 21))
+    rk4 = find_method("RK4")._core
+    batch = _core.simulate_batch(rk4, loops, 0.0, 0.5, u0, 1e-3, None, None, 2, None)
+    assert (batch.status == 0).all()
+    for ctl, end in zip(runs, batch.u_end, strict=True):
+        one = rkarm.simulate(ours, ctl, (0.0, 0.5), theta0=np.zeros(7), h=1e-3)
+        np.testing.assert_array_equal(end[7:14], one.theta[-1])
+
+
+def test_a_planar_urdf_is_the_planar_chain(tmp_path: Path) -> None:
+    masses, lengths = [1.0, 0.6, 0.8], [0.7, 0.5, 0.4]
+    parts = ['<link name="base"/>']
+    for i, (m, length) in enumerate(zip(masses, lengths, strict=True)):
+        x = lengths[i - 1] if i else 0.0
+        parent = f"l{i - 1}" if i else "base"
+        parts.append(
+            f'<link name="l{i}"><inertial><origin xyz="{length} 0 0"/><mass value="{m}"/>'
+            '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>'
+            f'<joint name="j{i}" type="continuous"><parent link="{parent}"/><child link="l{i}"/>'
+            f'<origin xyz="{x} 0 0"/><axis xyz="0 0 1"/></joint>'
+        )
+    path = tmp_path / "planar.urdf"
+    path.write_text(f'<robot name="planar">{"".join(parts)}</robot>')
+    tree = RigidBodyTree.from_urdf(path, gravity=(0.0, -9.81, 0.0))
+    chain = rkarm.models.PlanarChain(masses, lengths)
+    q, v, a = np.array([0.3, -0.7, 1.1]), np.array([0.4, 0.1, -0.6]), np.array([1.0, -2.0, 0.5])
+    tau_abs = chain.inverse_dynamics(chain.to_absolute(q), chain.to_absolute(v), chain.to_absolute(a))
+    np.testing.assert_allclose(tree.inverse_dynamics(q, v, a), chain.torque_to_relative(tau_abs), rtol=1e-12)
+
+
+def test_bad_files_are_refused_with_the_element_named(tmp_path: Path) -> None:
+    with pytest.raises(ModelFileError, match="cannot read the file"):
+        RigidBodyTree.from_urdf(tmp_path / "missing.urdf")
+    text = random_arm_urdf(1).replace('<joint name="j3" type="prismatic">', '<joint name="j3" type="floating">')
+    (tmp_path / "floating.urdf").write_text(text)
+    with pytest.raises(ModelFileError, match=r"floating\.urdf: joint 'j3': type floating is not supported"):
+        RigidBodyTree.from_urdf(tmp_path / "floating.urdf")
+    (tmp_path / "arm.urdf").write_text(random_arm_urdf(1))
+    with pytest.raises(ModelFileError, match="no link is named 'hand'"):
+        RigidBodyTree.from_urdf(tmp_path / "arm.urdf", tip_links=["hand"])
+    with pytest.raises(InvalidArgumentError, match="gravity"):
+        RigidBodyTree.from_urdf(tmp_path / "arm.urdf", gravity=(0.0, 9.81))
+    cut = RigidBodyTree.from_urdf(tmp_path / "arm.urdf", tip_links=["l6"])
+    assert cut.joint_names == ["j0", "j1", "j2", "j6"]
+    assert cut.joints[1].lower == -np.inf and cut.joints[0].upper == 2.0
+
+
+def test_the_shipped_puma_is_its_modified_dh_table() -> None:
+    """The PUMA 560's frames against the modified Denavit-Hartenberg product of its table (Armstrong,
+    Khatib & Burdick 1986 as Corke tabulates it), computed here in numpy: T_i = T_{i-1} Rx(alpha) Tx(a) Tz(d) Rz(q)."""
+    arm = RigidBodyTree.robot("puma560")
+    table = [(0, 0, 0), (-np.pi / 2, 0, 0.2435), (0, 0.4318, -0.0934), (np.pi / 2, -0.0203, 0.4331)]
+    table += [(-np.pi / 2, 0, 0), (np.pi / 2, 0, 0)]
+
+    def rx(a: float) -> np.ndarray:
+        c, s = np.cos(a), np.sin(a)
+        return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1.0]])
+
+    def rz(a: float) -> np.ndarray:
+        c, s = np.cos(a), np.sin(a)
+        return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+
+    def tr(x: float, z: float) -> np.ndarray:
+        t = np.eye(4)
+        t[0, 3], t[2, 3] = x, z
+        return t
+
+    q = np.array([0.3, -0.8, 1.2, 0.5, -0.4, 0.9])
+    T, origins = np.eye(4), [np.zeros(3)]
+    for (alpha, a, d), qi in zip(table, q, strict=True):
+        T = T @ rx(alpha) @ tr(a, 0) @ tr(0, d) @ rz(qi)
+        origins.append(T[:3, 3])
+    np.testing.assert_allclose(arm.frame_origins(q), np.array(origins), atol=1e-14)
+    assert arm.masses.tolist() == [0.0, 17.4, 4.8, 0.82, 0.34, 0.09]
+    model = pin.buildModelFromUrdf(str(rkarm.models.tree.robot_path("puma560")))
+    qp = np.ravel([[np.cos(x), np.sin(x)] for x in q])  # continuous joints: (cos, sin)
+    np.testing.assert_allclose(arm.gravity(q), pin.computeGeneralizedGravity(model, model.createData(), qp), atol=1e-10)
+    with pytest.raises(InvalidArgumentError, match="the robots are puma560"):
+        RigidBodyTree.robot("r2d2")

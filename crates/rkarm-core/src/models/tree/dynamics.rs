@@ -115,17 +115,19 @@ impl RigidBodyTree {
         }
     }
 
-    /// The one loading of the workspace at `q`, the caller supplying sin and
-    /// cos (lane-wise for packs, `Scalar::sin_cos` for the checked entries):
-    /// the poses, then G(q).
-    fn load_with<T: Real>(&self, q: &[T], sin_cos: impl Fn(T) -> (T, T), ws: &mut TreeWorkspace<T>) {
+    /// The one computation of the poses at `q`, the caller supplying sin and
+    /// cos (lane-wise for packs, `Scalar::sin_cos` for the checked entries).
+    /// The closed loop's [`ArmModel::load`] adds G(q); the checked entries,
+    /// which may not need it, do not.
+    #[inline]
+    fn load_poses<T: Real>(&self, q: &[T], sin_cos: impl Fn(T) -> (T, T), ws: &mut TreeWorkspace<T>) {
         for (i, &qi) in q.iter().enumerate() {
             (ws.rot[i], ws.trans[i]) = self.joint_pose(i, qi, || sin_cos(qi));
         }
-        self.gravity_pass(&ws.rot, &ws.trans, &mut ws.s, &mut ws.gravity);
     }
 
     /// `S_i x`: the joint's motion subspace, `[axis, 0]` or `[0, axis]` in the child frame.
+    #[inline]
     fn s_motion<T: Real>(&self, i: usize, x: T) -> Sv<T> {
         let a = scale(splat_v(&self.bodies[i].joint.axis), x);
         match self.bodies[i].joint.kind {
@@ -135,6 +137,7 @@ impl RigidBodyTree {
     }
 
     /// `S_i^T f`: the part of a force the joint transmits (the moment about, or force along, its axis).
+    #[inline]
     fn s_dot<T: Real>(&self, i: usize, f: Sv<T>) -> T {
         let a = splat_v(&self.bodies[i].joint.axis);
         match self.bodies[i].joint.kind {
@@ -145,12 +148,14 @@ impl RigidBodyTree {
 
     /// The base's spatial acceleration `-a_g = [0, -g]`: gravity as a fictitious
     /// upward acceleration of the base (Featherstone section 5.3).
+    #[inline]
     fn base_acceleration<T: Real>(&self) -> Sv<T> {
         [zero_v(), splat_v(&self.gravity.map(|g| -g))]
     }
 
     /// RNEA: `tau = M q'' + c + G` for the given rates, accelerations and base acceleration `a0`.
     #[allow(clippy::too_many_arguments)]
+    #[inline]
     fn rnea<T: Real>(
         &self,
         (rot, trans): (&[M3<T>], &[V3<T>]),
@@ -174,6 +179,7 @@ impl RigidBodyTree {
     }
 
     /// RNEA's inward pass: `tau_i = S_i^T f_i`, `f_parent += X^T f_i`.
+    #[inline]
     fn accumulate_forces<T: Real>(&self, rot: &[M3<T>], trans: &[V3<T>], s: &mut Scratch<T>, tau: &mut [T]) {
         for i in (0..self.dof()).rev() {
             tau[i] = self.s_dot(i, s.force[i]);
@@ -185,6 +191,7 @@ impl RigidBodyTree {
 
     /// G(q): the RNEA at q' = q'' = 0, where only the base acceleration
     /// `-a_g` propagates (`a_i = X_i a_parent`, `f_i = I_i a_i`).
+    #[inline]
     fn gravity_pass<T: Real>(&self, rot: &[M3<T>], trans: &[V3<T>], s: &mut Scratch<T>, out: &mut [T]) {
         let a0 = self.base_acceleration();
         for (i, body) in self.bodies.iter().enumerate() {
@@ -198,6 +205,7 @@ impl RigidBodyTree {
     /// CRBA: composite inertias inward (`I^c_parent += X^T I^c_i X`), then
     /// `M_ii = S_i^T I^c_i S_i` and `M_ij = S_j^T (X^T ... X^T) I^c_i S_i` for
     /// every ancestor j of i; all other entries are zero (`out` dof x dof, row-major).
+    #[inline]
     fn crba<T: Real>(&self, rot: &[M3<T>], trans: &[V3<T>], s: &mut Scratch<T>, out: &mut [T]) {
         let n = self.dof();
         out.iter_mut().for_each(|x| *x = zero());
@@ -223,6 +231,7 @@ impl RigidBodyTree {
     }
 
     /// ABA: q'' = M^-1 (tau - c - G) in O(n), gravity as the base acceleration `a0`.
+    #[inline]
     fn aba<T: Real>(
         &self,
         (rot, trans): (&[M3<T>], &[V3<T>]),
@@ -245,6 +254,7 @@ impl RigidBodyTree {
 
     /// ABA's first pass: velocities, `c_i = v_i x S_i q'_i` (in `acc`),
     /// `I^A_i = I_i` and `p^A_i = v_i x* I_i v_i` (in `force`).
+    #[inline]
     fn aba_outward<T: Real>(&self, rot: &[M3<T>], trans: &[V3<T>], qd: &[T], s: &mut Scratch<T>) {
         for (i, body) in self.bodies.iter().enumerate() {
             let vp = body.parent.map_or(zero_sv(), |p| s.vel[p]);
@@ -261,6 +271,7 @@ impl RigidBodyTree {
     /// ABA's second pass: `U_i`, `D_i`, `u_i`, and the articulated inertia
     /// and bias force each body passes to its parent,
     /// `I^a = I^A - U D^-1 U^T`, `p^a = p^A + I^a c + U D^-1 u`.
+    #[inline]
     fn aba_inward<T: Real>(&self, rot: &[M3<T>], trans: &[V3<T>], tau: &[T], s: &mut Scratch<T>) {
         for i in (0..self.dof()).rev() {
             let u6 = s.art[i].apply(self.s_motion(i, T::splat(1.0)));
@@ -280,7 +291,7 @@ impl RigidBodyTree {
     fn checked_load<T: Scalar>(&self, theta: &[T], ws: &mut TreeWorkspace<T>) -> Result<()> {
         check_len("theta", theta, self.dof())?;
         ws.fit(self.dof());
-        self.load_with(theta, |x: T| x.sin_cos(), ws);
+        self.load_poses(theta, |x: T| x.sin_cos(), ws);
         Ok(())
     }
 }
@@ -305,7 +316,8 @@ impl ArmModel for RigidBodyTree {
     /// Each body's pose in its parent (sin and cos lane-wise by
     /// [`trig::sin_cos_lanes`]), then G(q).
     fn load<const N: usize>(&self, theta: &[Lanes<N>], ws: &mut TreeWorkspace<Lanes<N>>) {
-        self.load_with(theta, sin_cos_lanes, ws);
+        self.load_poses(theta, sin_cos_lanes, ws);
+        self.gravity_pass(&ws.rot, &ws.trans, &mut ws.s, &mut ws.gravity);
     }
 
     fn forward_dynamics_loaded<T: Real>(&self, dtheta: &[T], tau: &[T], ddtheta: &mut [T], ws: &mut TreeWorkspace<T>) {
@@ -348,7 +360,7 @@ impl ArmModel for RigidBodyTree {
     fn gravity<T: Scalar>(&self, theta: &[T], out: &mut [T], ws: &mut TreeWorkspace<T>) -> Result<()> {
         check_len("gravity", out, self.dof())?;
         self.checked_load(theta, ws)?;
-        out.copy_from_slice(&ws.gravity);
+        self.gravity_pass(&ws.rot, &ws.trans, &mut ws.s, out);
         Ok(())
     }
 

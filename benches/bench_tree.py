@@ -1,0 +1,148 @@
+"""Benchmark: the 3-D rigid-body tree (rkarm.models.RigidBodyTree, from URDF) against Pinocchio's
+``aba``, ``rnea`` and ``crba`` on the same URDF files, in the same run; and batches of closed-loop
+runs. Not a test.
+
+Robots: the shipped PUMA 560 (6 joints) and ``benches/data/arm7.urdf`` (7 joints, random axes,
+origins and full inertias, two continuous joints).
+
+1. One state from Python: rkarm's method against Pinocchio's function (both called from Python,
+   the argument conversion included), best-of-5 mean time per call.
+2. A batch of 4096 states: rkarm in one call against Pinocchio in a Python loop (it has no
+   batched ``aba``), time per state; the rkarm figure is the core's cost plus memory traffic.
+3. 1000 closed-loop runs (PD + gravity, 5 s at h = 1 ms, RK4) of the 7-joint arm in the core's
+   batch on 2 threads (issue 18's target: under 10 s), and the time per RK4 step of one run.
+
+Ratios are Pinocchio's time / rkarm's (> 1: rkarm faster). Targets (issue 18): forward dynamics
+on the 7-joint arm faster than ``pin.aba`` for one state and >= 5x for a batch.
+
+    python benches/bench_tree.py [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+import rkarm
+from rkarm import _core
+from rkarm.control import PDGravity
+from rkarm.methods import method as find_method
+from rkarm.models import RigidBodyTree
+from rkarm.models.tree import robot_path
+
+ROOT = Path(__file__).resolve().parent
+BATCH = 4096
+
+
+def per_call(fn: Callable[[], object], budget: float, repeats: int = 5) -> float:
+    """Best-of-``repeats`` mean seconds per call of ``fn``, each repeat about ``budget`` seconds."""
+    fn()
+    t = time.perf_counter()
+    fn()
+    count = max(1, int(budget / max(time.perf_counter() - t, 1e-9)))
+    best = math.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        for _ in range(count):
+            fn()
+        best = min(best, (time.perf_counter() - t) / count)
+    return best
+
+
+def pin_configuration(model: pin.Model, q: np.ndarray) -> np.ndarray:
+    """Pinocchio's q of joint angles (a continuous joint is (cos, sin)); joints in the same order."""
+    out = []
+    for j in range(1, model.njoints):
+        x = q[j - 1]
+        out += [math.cos(x), math.sin(x)] if model.joints[j].nq == 2 else [x]
+    return np.array(out)
+
+
+def compare(name: str, path: Path, budget: float) -> None:
+    arm = RigidBodyTree.from_urdf(path)
+    model = pin.buildModelFromUrdf(str(path))
+    assert [model.names[j] for j in range(1, model.njoints)] == arm.joint_names
+    data = model.createData()
+    n, rng = arm.n, np.random.default_rng(18)
+    q, v, tau = (rng.uniform(-1, 1, (BATCH, n)) for _ in range(3))
+    qp = np.array([pin_configuration(model, x) for x in q])
+    ours = arm.forward_dynamics(q, v, tau)
+    theirs = np.array([pin.aba(model, data, qp[k], v[k], tau[k]) for k in range(64)])
+    err = np.abs(ours[:64] - theirs).max() / np.abs(theirs).max()
+    print(f"\n{name}: {n} joints; forward dynamics agree with pin.aba to {err:.1e} (relative)")
+    print(f"  {'':22} {'rkarm':>10} {'Pinocchio':>10} {'ratio':>7}")
+    rows = [
+        (
+            "aba, one state",
+            lambda: arm.forward_dynamics(q[0], v[0], tau[0]),
+            lambda: pin.aba(model, data, qp[0], v[0], tau[0]),
+        ),
+        (
+            "rnea, one state",
+            lambda: arm.inverse_dynamics(q[0], v[0], tau[0]),
+            lambda: pin.rnea(model, data, qp[0], v[0], tau[0]),
+        ),
+        ("crba, one state", lambda: arm.mass_matrix(q[0]), lambda: pin.crba(model, data, qp[0])),
+    ]
+    for label, ours_fn, theirs_fn in rows:
+        a, b = per_call(ours_fn, budget), per_call(theirs_fn, budget)
+        print(f"  {label:22} {a * 1e6:8.2f}us {b * 1e6:8.2f}us {b / a:6.1f}x")
+
+    def pin_loop() -> None:
+        for k in range(BATCH):
+            pin.aba(model, data, qp[k], v[k], tau[k])
+
+    a = per_call(lambda: arm.forward_dynamics(q, v, tau), budget, 3) / BATCH
+    b = per_call(pin_loop, budget, 3) / BATCH
+    print(f"  {f'aba, batch of {BATCH}':22} {a * 1e6:8.3f}us {b * 1e6:8.3f}us {b / a:6.1f}x   (per state)")
+    print(f"  rkarm core per state and link: {a / n * 1e9:.0f} ns")
+
+
+def closed_loop(runs: int, span: float) -> None:
+    arm = RigidBodyTree.from_urdf(ROOT / "data" / "arm7.urdf")
+    n = arm.n
+    target = np.linspace(-0.5, 0.5, n)
+    gains = np.linspace(20.0, 80.0, runs)
+    loops = [PDGravity(target=target, kp=kp, kd=10.0)._core_loop(arm, np.zeros(n)) for kp in gains]
+    rk4 = find_method("RK4")._core
+    u0 = np.zeros((runs, 3 * n))
+    steps = round(span / 1e-3)
+    for threads in (1, 2):
+        t = time.perf_counter()
+        batch = _core.simulate_batch(rk4, loops, 0.0, span, u0, 1e-3, None, None, threads, None)
+        dt = time.perf_counter() - t
+        ok = int((batch.status == 0).sum())
+        print(
+            f"  {runs} runs of {span:g} s at h = 1 ms on {threads} thread(s): {dt:.2f} s ({ok} finished), "
+            f"{dt / (runs * steps) * threads * 1e6:.2f} us per RK4 step and thread"
+        )
+    one = per_call(
+        lambda: rkarm.simulate(
+            arm, PDGravity(target=target, kp=40.0, kd=10.0), (0.0, 1.0), theta0=np.zeros(n), h=1e-3, t_eval=[1.0]
+        ),
+        0.5,
+        3,
+    )
+    print(f"  one run of 1 s from Python (rkarm.simulate): {one / 1000 * 1e6:.2f} us per RK4 step")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="shorter timings and 100 runs (a smoke run)")
+    args = parser.parse_args()
+    budget = 0.05 if args.quick else 0.2
+    compare("PUMA 560 (shipped)", robot_path("puma560"), budget)
+    compare("arm7 (benches/data)", ROOT / "data" / "arm7.urdf", budget)
+    runs = 100 if args.quick else 1000
+    print("\nclosed loop, PD + gravity on arm7 (target for 1000 runs of 5 s on 2 threads: under 10 s)")
+    closed_loop(runs, 5.0)
+
+
+if __name__ == "__main__":
+    main()

@@ -196,10 +196,11 @@ def test_a_scenario_reads_its_arm_through_the_kinds_registry(monkeypatch):
 def test_an_unknown_arm_kind_is_refused_with_the_known_ones():
     from rkarm.scenarios.schema import ScenarioError
 
-    with pytest.raises(ScenarioError, match=r"key 'arm.kind' must be one of planar \(default planar\), got 'urdf'"):
-        rkarm.load_scenario(_scenario_data({"kind": "urdf", "masses": [1.0] * 3, "lengths": [1.0] * 3}))
+    known = r"key 'arm.kind' must be one of planar, urdf \(default planar\), got 'mjcf'"
+    with pytest.raises(ScenarioError, match=known):
+        rkarm.load_scenario(_scenario_data({"kind": "mjcf", "masses": [1.0] * 3, "lengths": [1.0] * 3}))
     model = {"kind": 3, "masses": [1.0] * 3, "lengths": [1.0] * 3}
-    with pytest.raises(ScenarioError, match=r"key 'controller.model.kind' must be one of planar"):
+    with pytest.raises(ScenarioError, match=r"key 'controller.model.kind' must be one of planar, urdf"):
         rkarm.load_scenario(_scenario_data({"masses": [1.0] * 3, "lengths": [1.0] * 3}, model=model))
     explicit = rkarm.load_scenario(_scenario_data({"kind": "planar", "masses": [1.0] * 3, "lengths": [1.0] * 3}))
     assert isinstance(explicit.chain, PlanarChain)

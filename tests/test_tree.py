@@ -245,3 +245,54 @@ def test_the_shipped_puma_is_its_modified_dh_table() -> None:
     np.testing.assert_allclose(arm.gravity(q), pin.computeGeneralizedGravity(model, model.createData(), qp), atol=1e-10)
     with pytest.raises(InvalidArgumentError, match="the robots are puma560"):
         RigidBodyTree.robot("r2d2")
+
+
+def test_a_scenario_runs_a_urdf_arm(tmp_path: Path) -> None:
+    """A scenario's [arm] of kind "urdf": the file relative to the scenario, the run the same as
+    simulate() on the tree read directly, bit for bit; a bad file is a ScenarioError naming arm.urdf."""
+    from rkarm.scenarios import ScenarioError
+
+    (tmp_path / "robots").mkdir()
+    (tmp_path / "robots" / "arm.urdf").write_text(random_arm_urdf(2))
+    text = """
+name = "tree"
+[arm]
+kind = "urdf"
+urdf = "robots/arm.urdf"
+tip_links = ["l5"]
+[controller]
+law = "pd-gravity"
+kp = 40.0
+kd = 10.0
+[target]
+theta = [0.1, 0.2, 0.3, 0.05, 0.4, 0.5]
+[initial]
+theta = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+[simulation]
+t_span = [0.0, 0.5]
+method = "RK4"
+h = 0.001
+"""
+    (tmp_path / "tree.toml").write_text(text)
+    sc = rkarm.load_scenario(tmp_path / "tree.toml")
+    assert sc.n == 6 and isinstance(sc.chain, RigidBodyTree)
+    tree = RigidBodyTree.from_urdf(tmp_path / "robots" / "arm.urdf", tip_links=["l5"])
+    direct = rkarm.simulate(
+        tree,
+        PDGravity(target=[0.1, 0.2, 0.3, 0.05, 0.4, 0.5], kp=40.0, kd=10.0),
+        (0.0, 0.5),
+        theta0=np.zeros(6),
+        h=1e-3,
+    )
+    np.testing.assert_array_equal(rkarm.simulate(sc).theta, direct.theta)
+    (tmp_path / "bad.toml").write_text(text.replace("robots/arm.urdf", "robots/none.urdf"))
+    with pytest.raises(ScenarioError, match=r"arm\.urdf.*cannot read the file"):
+        rkarm.load_scenario(tmp_path / "bad.toml")
+    (tmp_path / "wrong.toml").write_text(text.replace("theta = [0.1, 0.2, 0.3, 0.05, 0.4, 0.5]", "theta = [0.1]"))
+    with pytest.raises(ScenarioError, match=r"target\.theta"):
+        rkarm.load_scenario(tmp_path / "wrong.toml")
+
+
+def test_the_shipped_puma_scenario_settles_at_its_target() -> None:
+    tr = rkarm.simulate(rkarm.load_scenario("puma560-pd-gravity"))
+    assert np.abs(tr.theta[-1] - 0.5).max() < 1e-6

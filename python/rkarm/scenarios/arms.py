@@ -9,13 +9,16 @@ so a new kind of arm (a robot description file, say) is one entry here.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from .._schema import Schema
-from ..models import ArmModel, PlanarChain
+from ..errors import InvalidArgumentError, ModelFileError
+from ..models import ArmModel, PlanarChain, RigidBodyTree
 
 
 @dataclass(frozen=True)
@@ -35,6 +38,8 @@ class ArmKind:
         :class:`Rules` (so that every kind words its errors as the schema does).
     build : callable
         The arm model of a checked table.
+    paths : tuple of str
+        The keys that name files, relative to the scenario file (made absolute when it is loaded).
     """
 
     keys: dict[str, Any]
@@ -42,6 +47,7 @@ class ArmKind:
     per_joint: tuple[str, ...]
     check: Callable[[str, str, dict[str, Any], Rules], None]
     build: Callable[[dict[str, Any]], ArmModel]
+    paths: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -73,8 +79,70 @@ PLANAR = ArmKind(
     build=lambda arm: PlanarChain(arm["masses"], arm["lengths"], arm.get("gravity", 9.81)),
 )
 
+
+def _tree(arm: dict[str, Any]) -> RigidBodyTree:
+    """The tree of a (form-checked) urdf table; read once per file and options."""
+    gravity = tuple(arm.get("gravity", (0.0, 0.0, -9.81)))
+    tips = tuple(arm["tip_links"]) if "tip_links" in arm else None
+    return _read_tree(arm["urdf"], arm.get("base_link"), tips, gravity)
+
+
+@functools.lru_cache(maxsize=32)
+def _read_tree(
+    path: str, base_link: str | None, tips: tuple[str, ...] | None, gravity: tuple[float, ...]
+) -> RigidBodyTree:
+    return RigidBodyTree.from_urdf(
+        path, base_link=base_link, tip_links=None if tips is None else list(tips), gravity=gravity
+    )
+
+
+def _check_urdf(where: str, table: str, arm: dict[str, Any], rules: Rules) -> None:
+    """The file reads as a tree (the loader's message, with the key), gravity has three entries."""
+    if "gravity" in arm and (len(arm["gravity"]) != 3 or not all(math.isfinite(g) for g in arm["gravity"])):
+        raise rules.fail(
+            where, f"{table}.gravity", f"must be 3 finite numbers (x, y, z in m/s^2), got {arm['gravity']!r}"
+        )
+    if "tip_links" in arm and not all(isinstance(t, str) for t in arm["tip_links"]):
+        raise rules.fail(where, f"{table}.tip_links", f"must be a list of link names, got {arm['tip_links']!r}")
+    try:
+        _tree(arm)
+    except (ModelFileError, InvalidArgumentError) as exc:
+        raise rules.fail(where, f"{table}.urdf", str(exc)) from None
+
+
+#: A 3-D arm from a URDF file (rkarm.models.RigidBodyTree): urdf (relative to the scenario file),
+#: base_link, tip_links, gravity (default along -z).
+URDF = ArmKind(
+    keys={
+        "urdf": ("str", True),
+        "base_link": ("str", False),
+        "tip_links": ("list", False),
+        "gravity": ("vector", False),
+    },
+    joints=lambda arm: _tree(arm).n,
+    per_joint=(),
+    check=_check_urdf,
+    build=_tree,
+    paths=("urdf",),
+)
+
 #: Every kind of arm a scenario may describe, by the name its table's ``kind`` gives.
-ARM_KINDS: dict[str, ArmKind] = {"planar": PLANAR}
+ARM_KINDS: dict[str, ArmKind] = {"planar": PLANAR, "urdf": URDF}
+
+
+def resolve_paths(data: dict[str, Any], base: Path) -> None:
+    """Make the file names of the scenario's arm tables absolute, relative to ``base`` (the
+    scenario file's folder), in place."""
+    tables = [
+        data.get("arm"),
+        (data.get("controller") or {}).get("model") if isinstance(data.get("controller"), dict) else None,
+    ]
+    for table in tables:
+        if not isinstance(table, dict) or (kind := arm_kind(table)) is None:
+            continue
+        for key in kind.paths:
+            if isinstance(table.get(key), str):
+                table[key] = str((base / table[key]).resolve())
 
 
 def arm_kind(table: dict[str, Any]) -> ArmKind | None:

@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Any
 
 from .._files import read_toml_text
+from .arms import resolve_paths
 from .files import key_line, parse_toml
 from .scenario import ReducedArmScenario, Scenario
 from .schema import ScenarioError, validate
@@ -56,6 +57,8 @@ def _find(path_or_name: str | Path) -> Path:
 
 
 def _from_data(data: Any, p: Path | None, where: str) -> Any:
+    if isinstance(data, dict):
+        resolve_paths(data, p.parent if p is not None else Path.cwd())
     validate(where, data)
     if data.get("kind") == "reduced-arm":
         return ReducedArmScenario(data, p, _checked=True)

@@ -9,7 +9,7 @@ from typing import Any
 from .._checks import shown
 from .._schema import Schema, check_table
 from ..control import LAW_SPECS
-from ..errors import InvalidArgumentError, UnknownMethodError
+from ..errors import InvalidArgumentError, ModelFileError, UnknownMethodError
 from ..methods import method
 from .arms import ARM_KINDS, Rules, arm_kind, arm_schema
 
@@ -223,7 +223,7 @@ def _check_outputs(where: str, data: dict[str, Any]) -> None:
 
 def _check_lengths(where: str, data: dict[str, Any]) -> None:
     arm = data["arm"]
-    n = _joints(arm)
+    n = _joints(where, "arm", arm)
     vectors = [(f"arm.{k}", arm[k]) for k in _per_joint(arm)] + [("target.theta", data["target"]["theta"])]
     vectors += [(f"initial.{k}", data["initial"][k]) for k in ("theta", "dtheta", "integral") if k in data["initial"]]
     for k in (*GAIN_KEYS, "torque_limit"):
@@ -234,13 +234,27 @@ def _check_lengths(where: str, data: dict[str, Any]) -> None:
         vectors += [(f"controller.model.{k}", model[k]) for k in _per_joint(model)]
     for key, v in vectors:
         if len(v) != n:
-            raise _fail(where, key, f"has {len(v)} entries; the arm has {n} links (arm.masses): give {n}")
+            raise _fail(where, key, f"has {len(v)} entries; the arm has {n} {_counted(arm)}: give {n}")
 
 
-def _joints(arm: dict[str, Any]) -> int:
+def _joints(where: str, table: str, arm: dict[str, Any]) -> int:
+    """The number of joints of an arm table; a kind that reads a file to know it reports a file it
+    cannot read at the file's key."""
     kind = arm_kind(arm)
     assert kind is not None, "the arm table was checked"
-    return kind.joints(arm)
+    try:
+        return kind.joints(arm)
+    except (ModelFileError, InvalidArgumentError) as exc:
+        raise _fail(where, f"{table}.{kind.paths[0]}" if kind.paths else table, str(exc)) from None
+
+
+def _counted(arm: dict[str, Any]) -> str:
+    """What the arm's joint count is counted from, for a message: "links (arm.masses)"."""
+    kind = arm_kind(arm)
+    assert kind is not None, "the arm table was checked"
+    if kind.paths:  # a description file: its moving joints
+        return f"joints (arm.{kind.paths[0]})"
+    return f"links (arm.{kind.per_joint[0]})" if kind.per_joint else "links"
 
 
 def _per_joint(arm: dict[str, Any]) -> tuple[str, ...]:

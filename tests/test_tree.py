@@ -296,3 +296,14 @@ h = 0.001
 def test_the_shipped_puma_scenario_settles_at_its_target() -> None:
     tr = rkarm.simulate(rkarm.load_scenario("puma560-pd-gravity"))
     assert np.abs(tr.theta[-1] - 0.5).max() < 1e-6
+
+
+def test_simulate_batch_runs_a_urdf_scenario() -> None:
+    """rkarm.simulate_batch over the shipped PUMA scenario's gains: each run equals its single run."""
+    sc = rkarm.load_scenario("puma560-pd-gravity")
+    gains = [[400.0, 400.0, 100.0, 2.0, 2.0, 0.5], [300.0, 300.0, 80.0, 2.0, 2.0, 0.5]]
+    res = rkarm.simulate_batch(sc, {"controller.kp": gains}, threads=2)
+    assert (res.status == 0).all()
+    for kp, end in zip(gains, res.final_state, strict=True):
+        sc_k = rkarm.load_scenario({**sc.data, "controller": {**sc.data["controller"], "kp": kp}})
+        np.testing.assert_array_equal(end[6:12], rkarm.simulate(sc_k).theta[-1])

@@ -307,3 +307,19 @@ def test_simulate_batch_runs_a_urdf_scenario() -> None:
     for kp, end in zip(gains, res.final_state, strict=True):
         sc_k = rkarm.load_scenario({**sc.data, "controller": {**sc.data["controller"], "kp": kp}})
         np.testing.assert_array_equal(end[6:12], rkarm.simulate(sc_k).theta[-1])
+
+
+def test_a_3d_arm_is_drawn_in_3d() -> None:
+    """poses_figure of a URDF arm: 3-D axes whose pose lines are the arm's frame origins (the first
+    and last records), the planar chain's figure stays 2-D."""
+    import rkarm.plots as plots
+
+    tr = rkarm.simulate(rkarm.load_scenario("puma560-pd-gravity"), t_span=(0.0, 0.2))
+    fig = plots.poses_figure(tr)
+    assert [ax.name for ax in fig.axes] == ["3d", "3d"]
+    for ax, k in zip(fig.axes, (0, -1), strict=True):
+        (line,) = [ln for ln in ax.lines if ln.get_label().endswith("pose") and "target" not in ln.get_label()]
+        x, y, z = line.get_data_3d()
+        np.testing.assert_allclose(np.column_stack([x, y, z]), tr.chain.frame_origins(tr.theta[k]), atol=1e-12)
+    planar = rkarm.simulate(rkarm.load_scenario("baccouch2024-6.1"), t_span=(0.0, 0.1))
+    assert [ax.name for ax in plots.poses_figure(planar).axes] == ["rectilinear", "rectilinear"]

@@ -306,9 +306,12 @@ def poses_figure(tr: Trajectory, *, target: bool = True, trace: bool = True) -> 
     Returns
     -------
     matplotlib.figure.Figure
-        Two axes: ``fig.axes[0]`` the initial pose, ``fig.axes[1]`` the final one.
+        Two axes: ``fig.axes[0]`` the initial pose, ``fig.axes[1]`` the final one; 3-D axes
+        (equal scales on x, y, z) for an arm that leaves the plane z = 0, such as a URDF arm.
     """
     tr = _check_trajectory(tr, "poses_figure")
+    if _is_spatial(tr):
+        return _poses_figure_3d(tr, target=target, trace=trace)
     goal = _pose_points(tr, tr.target)
     limits = _arm_limits(tr, goal)
     # Panel height 4.4 in; the width follows the bounds so the equal-aspect axes fill it.
@@ -337,6 +340,48 @@ def poses_figure(tr: Trajectory, *, target: bool = True, trace: bool = True) -> 
         ee = tr.end_effector
         right.plot(ee[:, 0], ee[:, 1], color=TRACE_COLOR, lw=0.9, alpha=0.9, zorder=1, label="end-effector path")
     right.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize="small", frameon=False)
+    fig.suptitle(_suptitle(tr, "initial (left) and final (right) position"))
+    return fig
+
+
+def _is_spatial(tr: Trajectory) -> bool:
+    """Whether the recorded poses leave the plane z = 0 (then they are drawn in 3-D)."""
+    z = np.asarray(tr.chain.frame_origins(tr.theta), dtype=np.float64)[..., 2]
+    z = z[np.isfinite(z)]
+    return bool(z.size) and float(np.ptp(z)) > 1e-9 * reach(tr.chain)
+
+
+def _poses_figure_3d(tr: Trajectory, *, target: bool, trace: bool) -> Figure:
+    """:func:`poses_figure` in 3-D: the same marks on axes with equal scales that enclose every
+    recorded frame origin and the target pose."""
+    pts = np.asarray(tr.chain.frame_origins(tr.theta), dtype=np.float64)  # (m, n + 1, 3)
+    goal = np.asarray(tr.chain.frame_origins(np.asarray(tr.target, dtype=np.float64)), dtype=np.float64)
+    every = np.vstack([pts.reshape(-1, 3), goal, np.zeros((1, 3))])
+    every = every[np.all(np.isfinite(every), axis=1)]
+    lo, hi = every.min(axis=0), every.max(axis=0)
+    centre, half = (lo + hi) / 2, 1.08 * max(float((hi - lo).max()) / 2, 0.05 * reach(tr.chain))
+    fig = _figure(12.5, 6.2)
+    axes = [fig.add_subplot(1, 2, k, projection="3d") for k in (1, 2)]
+    for ax, k, name in ((axes[0], 0, "initial"), (axes[1], -1, "final")):
+        for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
+            setter(c - half, c + half)
+        ax.set_box_aspect((1.0, 1.0, 1.0))
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.set_zlabel("z (m)")
+        ax.plot([0.0], [0.0], [0.0], marker="s", ms=8, color=BASE_COLOR, ls="none", label="base")
+        p = pts[k]
+        ax.plot(p[:, 0], p[:, 1], p[:, 2], color=LINK_COLOR, lw=2.4, label=f"{name} pose")
+        ax.scatter(p[1:, 0], p[1:, 1], p[1:, 2], s=_mass_sizes(tr), color=MASS_COLOR, edgecolors="#5a1a22")
+        ax.set_title(f"{name} position, t = {tr.t[k]:.4g} s")
+    right = axes[1]
+    if target:
+        right.plot(goal[:, 0], goal[:, 1], goal[:, 2], color=TARGET_COLOR, lw=1.6, ls="--", marker="o",
+                   mfc="none", ms=5, alpha=0.7, label="target pose")  # fmt: skip
+    if trace:
+        ee = pts[:, -1, :]
+        right.plot(ee[:, 0], ee[:, 1], ee[:, 2], color=TRACE_COLOR, lw=0.9, alpha=0.9, label="end-effector path")
+    right.legend(loc="upper center", bbox_to_anchor=(0.5, -0.02), ncol=2, fontsize="small", frameon=False)
     fig.suptitle(_suptitle(tr, "initial (left) and final (right) position"))
     return fig
 

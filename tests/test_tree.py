@@ -323,3 +323,21 @@ def test_a_3d_arm_is_drawn_in_3d() -> None:
         np.testing.assert_allclose(np.column_stack([x, y, z]), tr.chain.frame_origins(tr.theta[k]), atol=1e-12)
     planar = rkarm.simulate(rkarm.load_scenario("baccouch2024-6.1"), t_span=(0.0, 0.1))
     assert [ax.name for ax in plots.poses_figure(planar).axes] == ["rectilinear", "rectilinear"]
+
+
+def test_crossing_a_declared_joint_limit_is_reported(tmp_path: Path) -> None:
+    """A URDF arm's <limit> crossed: the first record outside it (found here from the records), a
+    RuntimeWarning naming the joint, the summary line; within the limits, nothing."""
+    path = tmp_path / "arm.urdf"
+    path.write_text(random_arm_urdf(1))  # revolute and prismatic joints limited to [-2, 2]
+    arm = RigidBodyTree.from_urdf(path)
+    target = np.array([2.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # j0 driven past its upper limit
+    ctl = PDGravity(target=target, kp=60.0, kd=15.0)
+    with pytest.warns(RuntimeWarning, match=r"joint 'j0' crossed its upper limit 2 at t = "):
+        tr = rkarm.simulate(arm, ctl, (0.0, 1.5), theta0=np.zeros(7), h=1e-3)
+    (c,) = tr.limits_crossed
+    k = int(np.flatnonzero(tr.theta[:, 0] > 2.0)[0])
+    assert (c.name, c.bound, c.limit, c.t, c.value) == ("j0", "upper", 2.0, tr.t[k], tr.theta[k, 0])
+    assert tr.theta[k - 1, 0] <= 2.0 < tr.theta[k, 0]
+    inside = rkarm.simulate(arm, PDGravity(target=target / 2, kp=60.0, kd=15.0), (0.0, 1.5), theta0=np.zeros(7), h=1e-3)
+    assert inside.limits_crossed == []

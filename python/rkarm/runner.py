@@ -64,6 +64,7 @@ def _summary(tr: Trajectory, sc: Scenario, interrupted: bool) -> str:
         f"status: {tr.status} ({'partial: interrupted' if interrupted else tr.message})",
         f"max |e| at the end: {abs(tr.error[-1]).max():.3e} rad",
     ]
+    lines += [f"limit crossed: joint '{c.name}' {c.bound} {c.limit:g} at t = {c.t:g}" for c in tr.limits_crossed]
     return "\n".join(lines) + "\n"
 
 

@@ -30,12 +30,45 @@ from .models import ArmModel, check_arm
 if TYPE_CHECKING:
     from .scenarios import Scenario
 
-__all__ = ["METRIC_NAMES", "Trajectory", "simulate"]
+__all__ = ["METRIC_NAMES", "LimitCrossing", "Trajectory", "limit_crossings", "simulate"]
 
 Array = NDArray[np.float64]
 
 #: The per-joint figures of :meth:`Trajectory.metrics` (docs/control.md defines them).
 METRIC_NAMES = ("rise_time", "settling_time", "overshoot_percent", "steady_state_error", "peak_torque", "iae")
+
+
+@dataclass(frozen=True)
+class LimitCrossing:
+    """A joint's first record outside the position limits its arm declares (a URDF ``<limit>``):
+    the joint's index and name, the bound crossed ("lower" or "upper") and its value, and the
+    time and position of that record."""
+
+    joint: int
+    name: str
+    bound: str
+    limit: float
+    t: float
+    value: float
+
+
+def limit_crossings(chain: ArmModel, t: Array, theta: Array) -> list[LimitCrossing]:
+    """Each joint's first record outside its declared position limits (arms without declared
+    limits, such as the planar chain, have none). The run itself does not stop there: the
+    dynamics have no joint stops."""
+    joints = getattr(chain, "joints", None)
+    out: list[LimitCrossing] = []
+    if not joints or theta.size == 0:
+        return out
+    for i, j in enumerate(joints):
+        for bound, limit, outside in (
+            ("lower", j.lower, theta[:, i] < j.lower),
+            ("upper", j.upper, theta[:, i] > j.upper),
+        ):
+            if math.isfinite(limit) and outside.any():
+                k = int(np.argmax(outside))
+                out.append(LimitCrossing(i, j.name, bound, float(limit), float(t[k]), float(theta[k, i])))
+    return sorted(out, key=lambda c: (c.t, c.joint))
 
 
 @dataclass
@@ -66,6 +99,9 @@ class Trajectory:
     status, message, success
         0 finished, -1 stopped (divergence, non-finite state: the records up to there are
         kept), as in SciPy's results.
+    limits_crossed : list of LimitCrossing
+        Each joint's first record outside the position limits the arm declares (a URDF arm's
+        ``<limit>``; a warning says so too). Empty when every record is within them.
     """
 
     chain: ArmModel
@@ -88,6 +124,7 @@ class Trajectory:
     rtol: float | None = None
     name: str = "simulation"
     extra: dict[str, Any] = field(default_factory=dict)
+    limits_crossed: list[LimitCrossing] = field(default_factory=list)
 
     @property
     def n(self) -> int:
@@ -439,4 +476,14 @@ def _trajectory(
     if tr.status < 0 and warn:
         kept = f"the trajectory up to t = {tr.extra['t_stop']:g} is kept"
         warnings.warn(f"{name}: {tr.message} ({kept})", RuntimeWarning, stacklevel=3)
+    tr.limits_crossed.extend(limit_crossings(chain, tr.t, tr.theta))
+    if tr.limits_crossed and warn:
+        first = tr.limits_crossed[0]
+        more = f" (and {len(tr.limits_crossed) - 1} more: see limits_crossed)" if len(tr.limits_crossed) > 1 else ""
+        warnings.warn(
+            f"{name}: joint '{first.name}' crossed its {first.bound} limit {first.limit:g} at t = {first.t:g} "
+            f"(position {first.value:.6g}){more}; the arm model has no joint stops, so the run went on",
+            RuntimeWarning,
+            stacklevel=3,
+        )
     return tr

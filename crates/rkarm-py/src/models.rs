@@ -200,6 +200,47 @@ where
     Ok((out, batch))
 }
 
+/// Run `f` with `model` and a workspace (the shared one if free, else a
+/// fresh one: another thread may hold it) over every state of `inputs`.
+pub(crate) fn map_model<'py, M: ArmModel, const K: usize, F>(
+    py: Python<'py>,
+    model: &M,
+    shared: &Mutex<M::Workspace<f64>>,
+    inputs: [(&str, Option<&Bound<'py, PyAny>>); K],
+    tail: &[usize],
+    mut f: F,
+) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Option<usize>)>
+where
+    F: FnMut(&M, [&[f64]; K], &mut [f64], &mut M::Workspace<f64>) -> CoreResult<()> + Send,
+{
+    let mut guard = shared.try_lock().ok();
+    let mut fresh = None;
+    let ws: &mut M::Workspace<f64> = match guard.as_deref_mut() {
+        Some(ws) => ws,
+        None => fresh.insert(model.workspace()),
+    };
+    map_states(py, model.dof(), inputs, tail, move |args, out| f(model, args, out, ws))
+}
+
+/// A float per state of `inputs` (see [`map_model`]): a Python float for one
+/// state, shape (B,) for a batch.
+pub(crate) fn scalar_per_state<'py, M: ArmModel, const K: usize>(
+    py: Python<'py>,
+    model: &M,
+    shared: &Mutex<M::Workspace<f64>>,
+    inputs: [(&str, Option<&Bound<'py, PyAny>>); K],
+    f: impl Fn(&M, [&[f64]; K], &mut M::Workspace<f64>) -> CoreResult<f64> + Send + Sync,
+) -> PyResult<Bound<'py, PyAny>> {
+    let (out, batch) = map_model(py, model, shared, inputs, &[], |m, args, o, ws| {
+        o[0] = f(m, args, ws)?;
+        Ok(())
+    })?;
+    match batch {
+        None => Ok(out.readonly().as_slice()?[0].into_pyobject(py)?.into_any()),
+        Some(_) => Ok(out.into_any()),
+    }
+}
+
 /// A chain of n point masses on massless links, absolute angles from the
 /// x-axis, gravity along -y (rkarm-core's `PlanarChain`). Python face:
 /// `rkarm.models.PlanarChain`.
@@ -210,44 +251,26 @@ pub struct CorePlanarChain {
 }
 
 impl CorePlanarChain {
-    /// Run `f` with the chain and a workspace (the shared one if free, else a
-    /// fresh one), over every state of `inputs`.
     fn map<'py, const K: usize, F>(
         &self,
         py: Python<'py>,
         inputs: [(&str, Option<&Bound<'py, PyAny>>); K],
         tail: &[usize],
-        mut f: F,
+        f: F,
     ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Option<usize>)>
     where
         F: FnMut(&PlanarChain, [&[f64]; K], &mut [f64], &mut ChainWorkspace<f64>) -> CoreResult<()> + Send,
     {
-        let n = self.chain.n();
-        let mut guard = self.ws.try_lock().ok();
-        let mut fresh = None;
-        let ws: &mut ChainWorkspace<f64> = match guard.as_deref_mut() {
-            Some(ws) => ws,
-            None => fresh.insert(ChainWorkspace::new(n)),
-        };
-        let chain = &self.chain;
-        map_states(py, n, inputs, tail, move |args, out| f(chain, args, out, ws))
+        map_model(py, &self.chain, &self.ws, inputs, tail, f)
     }
 
-    /// A float per state: a Python float for one state, shape (B,) for a batch.
     fn scalar<'py, const K: usize>(
         &self,
         py: Python<'py>,
         inputs: [(&str, Option<&Bound<'py, PyAny>>); K],
-        f: impl Fn(&PlanarChain, [&[f64]; K]) -> CoreResult<f64> + Send + Sync,
+        f: impl Fn(&PlanarChain, [&[f64]; K], &mut ChainWorkspace<f64>) -> CoreResult<f64> + Send + Sync,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (out, batch) = self.map(py, inputs, &[], |c, args, o, _| {
-            o[0] = f(c, args)?;
-            Ok(())
-        })?;
-        match batch {
-            None => Ok(out.readonly().as_slice()?[0].into_pyobject(py)?.into_any()),
-            Some(_) => Ok(out.into_any()),
-        }
+        scalar_per_state(py, &self.chain, &self.ws, inputs, f)
     }
 }
 
@@ -364,7 +387,7 @@ impl CorePlanarChain {
         dtheta: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         guarded(py, || {
-            self.scalar(py, [("theta", Some(theta)), ("dtheta", Some(dtheta))], |c, [th, dth]| {
+            self.scalar(py, [("theta", Some(theta)), ("dtheta", Some(dtheta))], |c, [th, dth], _| {
                 c.kinetic_energy(th, dth)
             })
         })
@@ -372,7 +395,7 @@ impl CorePlanarChain {
 
     /// Potential energy (zero at the base height): a float, or shape (B,).
     fn potential_energy<'py>(&self, py: Python<'py>, theta: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-        guarded(py, || self.scalar(py, [("theta", Some(theta))], |c, [th]| c.potential_energy(th)))
+        guarded(py, || self.scalar(py, [("theta", Some(theta))], |c, [th], _| c.potential_energy(th)))
     }
 
     /// Total energy: a float, or shape (B,).
@@ -383,7 +406,7 @@ impl CorePlanarChain {
         dtheta: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         guarded(py, || {
-            self.scalar(py, [("theta", Some(theta)), ("dtheta", Some(dtheta))], |c, [th, dth]| c.energy(th, dth))
+            self.scalar(py, [("theta", Some(theta)), ("dtheta", Some(dtheta))], |c, [th, dth], _| c.energy(th, dth))
         })
     }
 

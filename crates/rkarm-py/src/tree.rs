@@ -3,7 +3,7 @@
 
 use std::sync::Mutex;
 
-use numpy::{PyArrayDyn, PyArrayMethods};
+use numpy::PyArrayDyn;
 use pyo3::prelude::*;
 use rkarm_core::models::tree::TreeWorkspace;
 use rkarm_core::models::urdf::{from_urdf_file, JointSpec, UrdfOptions};
@@ -11,7 +11,7 @@ use rkarm_core::models::{ArmModel, RigidBodyTree};
 use rkarm_core::Result as CoreResult;
 
 use crate::errors::{guarded, to_py};
-use crate::models::map_states;
+use crate::models::{map_model, scalar_per_state};
 
 /// A kinematic tree of rigid bodies (revolute and prismatic joints), its
 /// joints' declared limits and losses, and a workspace for one call at a time.
@@ -25,44 +25,26 @@ pub struct CoreRigidBodyTree {
 }
 
 impl CoreRigidBodyTree {
-    /// Run `f` with the tree and a workspace (the shared one if free, else a
-    /// fresh one), over every state of `inputs`.
     fn map<'py, const K: usize, F>(
         &self,
         py: Python<'py>,
         inputs: [(&str, Option<&Bound<'py, PyAny>>); K],
         tail: &[usize],
-        mut f: F,
+        f: F,
     ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Option<usize>)>
     where
         F: FnMut(&RigidBodyTree, [&[f64]; K], &mut [f64], &mut TreeWorkspace<f64>) -> CoreResult<()> + Send,
     {
-        let n = self.tree.dof();
-        let mut guard = self.ws.try_lock().ok();
-        let mut fresh = None;
-        let ws: &mut TreeWorkspace<f64> = match guard.as_deref_mut() {
-            Some(ws) => ws,
-            None => fresh.insert(self.tree.workspace()),
-        };
-        let tree = &self.tree;
-        map_states(py, n, inputs, tail, move |args, out| f(tree, args, out, ws))
+        map_model(py, &self.tree, &self.ws, inputs, tail, f)
     }
 
-    /// A float per state: a Python float for one state, shape (B,) for a batch.
     fn scalar<'py, const K: usize>(
         &self,
         py: Python<'py>,
         inputs: [(&str, Option<&Bound<'py, PyAny>>); K],
         f: impl Fn(&RigidBodyTree, [&[f64]; K], &mut TreeWorkspace<f64>) -> CoreResult<f64> + Send + Sync,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (out, batch) = self.map(py, inputs, &[], |t, args, o, ws| {
-            o[0] = f(t, args, ws)?;
-            Ok(())
-        })?;
-        match batch {
-            None => Ok(out.readonly().as_slice()?[0].into_pyobject(py)?.into_any()),
-            Some(_) => Ok(out.into_any()),
-        }
+        scalar_per_state(py, &self.tree, &self.ws, inputs, f)
     }
 }
 

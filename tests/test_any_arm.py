@@ -199,6 +199,9 @@ def test_an_unknown_arm_kind_is_refused_with_the_known_ones():
     known = r"key 'arm.kind' must be one of planar, urdf \(default planar\), got 'mjcf'"
     with pytest.raises(ScenarioError, match=known):
         rkarm.load_scenario(_scenario_data({"kind": "mjcf", "masses": [1.0] * 3, "lengths": [1.0] * 3}))
+    # a kind that is no name at all (found by the loader fuzz: it once raised a bare TypeError)
+    with pytest.raises(ScenarioError, match=r"key 'arm.kind' must be one of planar, urdf"):
+        rkarm.load_scenario(_scenario_data({"kind": [[[]]], "urdf": "x.urdf"}))
     model = {"kind": 3, "masses": [1.0] * 3, "lengths": [1.0] * 3}
     with pytest.raises(ScenarioError, match=r"key 'controller.model.kind' must be one of planar, urdf"):
         rkarm.load_scenario(_scenario_data({"masses": [1.0] * 3, "lengths": [1.0] * 3}, model=model))

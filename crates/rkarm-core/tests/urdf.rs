@@ -206,3 +206,17 @@ fn bad_descriptions_are_refused_with_the_element_named() {
         assert!(message.contains(says), "{element}: {message:?} does not say {says:?}");
     }
 }
+
+#[test]
+fn only_regular_files_are_read() {
+    use rkarm_core::models::urdf::from_urdf_file;
+    for path in ["/dev/zero", "/tmp", "/no/such/file.urdf"] {
+        match from_urdf_file(std::path::Path::new(path), &UrdfOptions::default()) {
+            Err(CoreError::ModelFile { file, message, .. }) => {
+                assert_eq!(file, path);
+                assert!(message.starts_with("cannot read the file"), "{message}");
+            }
+            other => panic!("{path}: expected a model-file error, got {other:?}"),
+        }
+    }
+}

@@ -142,12 +142,16 @@ def resolve_paths(data: dict[str, Any], base: Path) -> None:
             continue
         for key in kind.paths:
             if isinstance(table.get(key), str):
-                table[key] = str((base / table[key]).resolve())
+                try:
+                    table[key] = str((base / table[key]).resolve())
+                except (OSError, ValueError):  # a name no file can have: the loader reports it
+                    continue
 
 
 def arm_kind(table: dict[str, Any]) -> ArmKind | None:
     """The kind of an arm table (None for an unknown ``kind``)."""
-    return ARM_KINDS.get(table.get("kind", "planar"))
+    kind = table.get("kind", "planar")
+    return ARM_KINDS.get(kind) if isinstance(kind, str) else None
 
 
 def arm_schema(table: dict[str, Any]) -> Schema:

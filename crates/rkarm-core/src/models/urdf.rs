@@ -292,11 +292,26 @@ pub fn from_urdf_str(text: &str, file: &str, options: &UrdfOptions) -> Result<Ur
     Ok(UrdfArm { name: robot.name.clone(), tree, joints, link_bodies })
 }
 
-/// Read a URDF file (see [`from_urdf_str`]).
+/// The largest URDF file read (bytes).
+pub const MAX_FILE_BYTES: u64 = 64 << 20;
+
+/// Read a URDF file (see [`from_urdf_str`]); a directory, a device or a file
+/// over [`MAX_FILE_BYTES`] is refused.
 pub fn from_urdf_file(path: &std::path::Path, options: &UrdfOptions) -> Result<UrdfArm> {
     let file = path.display().to_string();
-    let text =
-        std::fs::read_to_string(path).map_err(|e| error(&file, "robot", format!("cannot read the file: {e}")))?;
+    let cannot = |why: String| error(&file, "robot", format!("cannot read the file: {why}"));
+    // a device or a pipe (/dev/zero, say) would never end: only regular files of a sane size are read
+    let meta = std::fs::metadata(path).map_err(|e| cannot(e.to_string()))?;
+    if !meta.is_file() {
+        return Err(cannot("it is not a regular file".into()));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(cannot(format!(
+            "it has {} bytes, more than {MAX_FILE_BYTES} (a robot description is far smaller)",
+            meta.len()
+        )));
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| cannot(e.to_string()))?;
     from_urdf_str(&text, &file, options)
 }
 

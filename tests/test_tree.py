@@ -341,3 +341,21 @@ def test_crossing_a_declared_joint_limit_is_reported(tmp_path: Path) -> None:
     assert tr.theta[k - 1, 0] <= 2.0 < tr.theta[k, 0]
     inside = rkarm.simulate(arm, PDGravity(target=target / 2, kp=60.0, kd=15.0), (0.0, 1.5), theta0=np.zeros(7), h=1e-3)
     assert inside.limits_crossed == []
+
+
+def test_an_edited_urdf_is_read_again(tmp_path: Path) -> None:
+    """A scenario loaded again after its URDF changed gets the new arm, not a cached one."""
+    import os
+
+    path = tmp_path / "arm.urdf"
+    path.write_text(random_arm_urdf(1))
+    data = {"name": "edited", "arm": {"kind": "urdf", "urdf": str(path)},
+            "controller": {"law": "pd-gravity", "kp": 1.0, "kd": 1.0},
+            "target": {"theta": [0.0] * 7}, "initial": {"theta": [0.0] * 7},
+            "simulation": {"t_span": [0.0, 0.1], "h": 0.01}}  # fmt: skip
+    first = rkarm.load_scenario(data).chain.masses
+    path.write_text(random_arm_urdf(2))
+    os.utime(path, ns=(1, 1))  # a different file state even within the clock's resolution
+    np.testing.assert_raises(
+        AssertionError, np.testing.assert_array_equal, rkarm.load_scenario(data).chain.masses, first
+    )

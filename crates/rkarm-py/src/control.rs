@@ -396,77 +396,73 @@ fn run_batch<'py, M: ArmModel>(
     spec: BatchSpec<'_, 'py>,
 ) -> PyResult<Bound<'py, CoreBatch>> {
     let BatchSpec { method, span: (t0, t1), u0, stepping, t_eval: ts, threads, progress } = spec;
-    {
-        let n = systems.first().map_or(0, |s| s.n());
-        if systems.iter().any(|s| s.n() != n) {
-            return Err(rkarm_error(py, "ShapeError", "every run of a batch needs the same number of links".into()));
-        }
-        let shape = u0.shape().to_vec();
-        if shape != [systems.len(), 3 * n] {
-            return Err(rkarm_error(
-                py,
-                "ShapeError",
-                format!("y0: expected shape ({}, {}) (runs x [x, theta, theta']), got {shape:?}", systems.len(), 3 * n),
-            ));
-        }
-        let u0s: Vec<Vec<f64>> = u0.as_array().rows().into_iter().map(|r| r.to_vec()).collect();
-        let scheme = method.scheme.clone();
-        let (abort, done) = (AtomicBool::new(false), AtomicUsize::new(0));
-        let mut interrupt: Option<PyErr> = None;
-        let mut callback_error: Option<PyErr> = None;
-        let opts = BatchOptions { span: (t0, t1), stepping: &stepping, t_eval: ts.as_deref(), threads };
-        let progress: Option<Py<PyAny>> = progress.map(Bound::unbind);
-        let result = py.detach(|| {
-            std::thread::scope(|s| {
-                // the worker says when it is done, so a short batch returns at once (not at the next poll)
-                let (finished, wait) = std::sync::mpsc::channel::<()>();
-                let (scheme, systems, u0s, opts, abort_flag, done_count) =
-                    (&scheme, &systems, &u0s, &opts, &abort, &done);
-                let worker = s.spawn(move || {
-                    let out = rkarm_core::control::simulate_batch(scheme, systems, u0s, opts, abort_flag, done_count);
-                    let _ = finished.send(());
-                    out
-                });
-                while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) =
-                    wait.recv_timeout(std::time::Duration::from_millis(50))
-                {
-                    Python::attach(|py| {
-                        if interrupt.is_none() {
-                            if let Err(e) = py.check_signals() {
-                                interrupt = Some(e);
-                                abort.store(true, Ordering::Relaxed);
-                            }
-                        }
-                        if let (Some(cb), None, None) = (&progress, &callback_error, &interrupt) {
-                            if let Err(e) = cb.bind(py).call1((done.load(Ordering::Relaxed),)) {
-                                // Ctrl-C while the callback ran is an interrupt like any other (the
-                                // finished runs are kept); another exception stops the batch and is raised
-                                if e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
-                                    interrupt = Some(e);
-                                } else {
-                                    callback_error = Some(e);
-                                }
-                                abort.store(true, Ordering::Relaxed);
-                            }
-                        }
-                    });
-                }
-                worker.join().unwrap_or_else(|_| Err(rkarm_core::CoreError::invalid("batch", "a worker panicked")))
-            })
-        });
-        let runs = result.map_err(|e| to_py(py, e))?;
-        if let Some(e) = callback_error {
-            return Err(e);
-        }
-        let d = Bound::new(py, CoreBatch::new(py, &runs, n, ts.as_deref())?)?;
-        if interrupt.is_some() {
-            let finished = runs.iter().filter(|r| r.status != Status::Interrupted).count();
-            let message =
-                format!("interrupted: {finished} of {} runs finished; the results are in .partial", runs.len());
-            return Err(interrupted_error(py, message, d.into_any())?);
-        }
-        Ok(d)
+    let n = systems.first().map_or(0, |s| s.n());
+    if systems.iter().any(|s| s.n() != n) {
+        return Err(rkarm_error(py, "ShapeError", "every run of a batch needs the same number of links".into()));
     }
+    let shape = u0.shape().to_vec();
+    if shape != [systems.len(), 3 * n] {
+        return Err(rkarm_error(
+            py,
+            "ShapeError",
+            format!("y0: expected shape ({}, {}) (runs x [x, theta, theta']), got {shape:?}", systems.len(), 3 * n),
+        ));
+    }
+    let u0s: Vec<Vec<f64>> = u0.as_array().rows().into_iter().map(|r| r.to_vec()).collect();
+    let scheme = method.scheme.clone();
+    let (abort, done) = (AtomicBool::new(false), AtomicUsize::new(0));
+    let mut interrupt: Option<PyErr> = None;
+    let mut callback_error: Option<PyErr> = None;
+    let opts = BatchOptions { span: (t0, t1), stepping: &stepping, t_eval: ts.as_deref(), threads };
+    let progress: Option<Py<PyAny>> = progress.map(Bound::unbind);
+    let result = py.detach(|| {
+        std::thread::scope(|s| {
+            // the worker says when it is done, so a short batch returns at once (not at the next poll)
+            let (finished, wait) = std::sync::mpsc::channel::<()>();
+            let (scheme, systems, u0s, opts, abort_flag, done_count) = (&scheme, &systems, &u0s, &opts, &abort, &done);
+            let worker = s.spawn(move || {
+                let out = rkarm_core::control::simulate_batch(scheme, systems, u0s, opts, abort_flag, done_count);
+                let _ = finished.send(());
+                out
+            });
+            while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) =
+                wait.recv_timeout(std::time::Duration::from_millis(50))
+            {
+                Python::attach(|py| {
+                    if interrupt.is_none() {
+                        if let Err(e) = py.check_signals() {
+                            interrupt = Some(e);
+                            abort.store(true, Ordering::Relaxed);
+                        }
+                    }
+                    if let (Some(cb), None, None) = (&progress, &callback_error, &interrupt) {
+                        if let Err(e) = cb.bind(py).call1((done.load(Ordering::Relaxed),)) {
+                            // Ctrl-C while the callback ran is an interrupt like any other (the
+                            // finished runs are kept); another exception stops the batch and is raised
+                            if e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
+                                interrupt = Some(e);
+                            } else {
+                                callback_error = Some(e);
+                            }
+                            abort.store(true, Ordering::Relaxed);
+                        }
+                    }
+                });
+            }
+            worker.join().unwrap_or_else(|_| Err(rkarm_core::CoreError::invalid("batch", "a worker panicked")))
+        })
+    });
+    let runs = result.map_err(|e| to_py(py, e))?;
+    if let Some(e) = callback_error {
+        return Err(e);
+    }
+    let d = Bound::new(py, CoreBatch::new(py, &runs, n, ts.as_deref())?)?;
+    if interrupt.is_some() {
+        let finished = runs.iter().filter(|r| r.status != Status::Interrupted).count();
+        let message = format!("interrupted: {finished} of {} runs finished; the results are in .partial", runs.len());
+        return Err(interrupted_error(py, message, d.into_any())?);
+    }
+    Ok(d)
 }
 
 fn stepping_from(py: Python<'_>, h: Option<f64>, adaptive: Option<AdaptiveSpec>) -> PyResult<Stepping> {

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -84,13 +85,20 @@ def _tree(arm: dict[str, Any]) -> RigidBodyTree:
     """The tree of a (form-checked) urdf table; read once per file and options."""
     gravity = tuple(arm.get("gravity", (0.0, 0.0, -9.81)))
     tips = tuple(arm["tip_links"]) if "tip_links" in arm else None
-    return _read_tree(arm["urdf"], arm.get("base_link"), tips, gravity)
+    try:  # the file's state is part of the key: an edited file is read again
+        stat = os.stat(arm["urdf"])
+        version = (stat.st_mtime_ns, stat.st_size)
+    except (OSError, ValueError):
+        version = (0, 0)  # the loader reports what is wrong with the path
+    return _read_tree(arm["urdf"], version, arm.get("base_link"), tips, gravity)
 
 
 @functools.lru_cache(maxsize=32)
 def _read_tree(
-    path: str, base_link: str | None, tips: tuple[str, ...] | None, gravity: tuple[float, ...]
+    path: str, version: tuple[int, int], base_link: str | None, tips: tuple[str, ...] | None, gravity: tuple[float, ...]
 ) -> RigidBodyTree:
+    """Read once per file state (``version``: mtime and size) and options: a scenario's checks, its
+    joint count and its model share one read."""
     return RigidBodyTree.from_urdf(
         path, base_link=base_link, tip_links=None if tips is None else list(tips), gravity=gravity
     )

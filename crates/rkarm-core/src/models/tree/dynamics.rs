@@ -90,6 +90,23 @@ fn check_len<T>(arg: &str, x: &[T], n: usize) -> Result<()> {
 }
 
 impl RigidBodyTree {
+    /// The kinetic energy `qd^T M(q) qd / 2`, as its definition sums it:
+    /// `v_i . (I_i v_i) / 2` over the bodies' spatial velocities (the
+    /// velocity pass of the recursions; no mass matrix is formed).
+    pub fn kinetic_energy(&self, q: &[f64], qd: &[f64], ws: &mut TreeWorkspace<f64>) -> Result<f64> {
+        check_len("dtheta", qd, self.dof())?;
+        self.checked_load(q, ws)?;
+        let mut twice = 0.0;
+        for (i, body) in self.bodies.iter().enumerate() {
+            let vp = body.parent.map_or(zero_sv(), |p| ws.s.vel[p]);
+            let v = add_sv(motion_to_child(&ws.rot[i], ws.trans[i], vp), self.s_motion(i, qd[i]));
+            let f = RigidInertia::splat(&self.spatial[i]).apply(v);
+            twice += dot(v[0], f[0]) + dot(v[1], f[1]);
+            ws.s.vel[i] = v;
+        }
+        Ok(0.5 * twice)
+    }
+
     /// Body i's pose in its parent's frame at `q`: the joint origin `(R0,
     /// p0)` then the joint's motion, `(R0 Rot(axis, q), p0)` (Rodrigues,
     /// `Rot = c 1 + s [a]x + (1 - c) a a^T` with `(s, c) = sin_cos()`) or

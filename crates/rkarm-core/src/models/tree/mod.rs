@@ -26,7 +26,7 @@ mod tests;
 
 pub use dynamics::TreeWorkspace;
 
-use super::{ArmModel, Scalar, STANDARD_GRAVITY};
+use super::{Scalar, STANDARD_GRAVITY};
 use crate::error::{CoreError, Result};
 use spatial::{RigidInertia, M3};
 
@@ -312,14 +312,5 @@ impl RigidBodyTree {
                 -b.inertial.mass * spatial::dot(self.gravity, c)
             })
             .sum())
-    }
-
-    /// The kinetic energy `qd^T M(q) qd / 2`.
-    pub fn kinetic_energy(&self, q: &[f64], qd: &[f64], ws: &mut TreeWorkspace<f64>) -> Result<f64> {
-        super::chain::check_len("dtheta", qd, self.dof())?;
-        let n = self.dof();
-        let mut m = vec![0.0; n * n];
-        self.mass_matrix(q, &mut m, ws)?;
-        Ok(0.5 * (0..n).map(|i| qd[i] * (0..n).map(|j| m[i * n + j] * qd[j]).sum::<f64>()).sum::<f64>())
     }
 }

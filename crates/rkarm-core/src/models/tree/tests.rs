@@ -296,6 +296,11 @@ fn mass_matrix_gives_the_kinetic_energy() {
         let (m, _, _) = terms(&tree, &q, &qd);
         let quad = 0.5 * qd.iter().zip(mat_vec(&m, &qd)).map(|(a, b)| a * b).sum::<f64>();
         assert!((quad - energy).abs() <= 1e-12 * energy.abs().max(1.0), "0.5 q'^T M q' = {quad}, body energy {energy}");
+        let direct = tree.kinetic_energy(&q, &qd, &mut tree.workspace()).unwrap();
+        assert!(
+            (direct - energy).abs() <= 1e-12 * energy.abs().max(1.0),
+            "kinetic_energy = {direct}, body energy {energy}"
+        );
     }
 }
 

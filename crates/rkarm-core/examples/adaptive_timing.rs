@@ -5,25 +5,18 @@
 //! that step). The figures in docs/adaptive.md come from this program:
 //!
 //!     cargo run --release -p rkarm-core --example adaptive_timing
+#[path = "common/mod.rs"]
+mod common;
 use rkarm_core::integrate::adaptive::{integrate_adaptive, AdaptiveOptions, AdaptiveSolution, NoEvents, PiController};
 use rkarm_core::integrate::steppers::{Stepper, TableauStepper};
 use rkarm_core::integrate::system::{Kepler, OdeSystem};
 use rkarm_core::methods::registry::find;
 use rkarm_core::methods::tableau::Tableau;
 use std::hint::black_box;
-use std::time::Instant;
 
 /// Best of seven rounds of `calls` runs of `f`, in ns per run.
-fn ns_per_run(calls: u32, mut f: impl FnMut()) -> f64 {
-    (0..7)
-        .map(|_| {
-            let start = Instant::now();
-            for _ in 0..calls {
-                f();
-            }
-            start.elapsed().as_nanos() as f64 / f64::from(calls)
-        })
-        .fold(f64::INFINITY, f64::min)
+fn ns_per_run(calls: u32, f: impl FnMut()) -> f64 {
+    common::ns_per_call(calls, 7, f)
 }
 
 fn main() {

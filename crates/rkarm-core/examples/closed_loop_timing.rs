@@ -4,6 +4,8 @@
 //! docs/control.md come from this program:
 //!
 //!     cargo run --release -p rkarm-core --example closed_loop_timing
+#[path = "common/mod.rs"]
+mod common;
 use rkarm_core::control::{simulate, ClosedLoop, Controller, Law, Reference, Stepping};
 use rkarm_core::integrate::steppers::Scheme;
 use rkarm_core::integrate::system::OdeSystem;
@@ -16,16 +18,8 @@ use std::time::Instant;
 const CALLS: u32 = 2_000_000;
 
 /// Best of three of `f` run CALLS times, in ns per call.
-fn ns_per_call(mut f: impl FnMut()) -> f64 {
-    (0..3)
-        .map(|_| {
-            let start = Instant::now();
-            for _ in 0..CALLS {
-                f();
-            }
-            start.elapsed().as_nanos() as f64 / f64::from(CALLS)
-        })
-        .fold(f64::INFINITY, f64::min)
+fn ns_per_call(f: impl FnMut()) -> f64 {
+    common::ns_per_call(CALLS, 3, f)
 }
 
 /// Not inlined, so that the loop cannot hoist any of its work.

@@ -1,27 +1,97 @@
-//! Time per call of the tree's forward dynamics (ABA) in the core, on the
-//! shipped PUMA 560: `cargo run --release -p rkarm-core --example tree_timing`
-//! (from the repository root). Python-side figures: `benches/bench_tree.py`.
+//! Where a closed-loop step of a 3-D arm goes: the tree's forward dynamics
+//! (ABA), its gravity torques and the closed loop's right-hand side and RK4
+//! step under PD + gravity, timed in the core, on a URDF (default: the
+//! shipped PUMA 560):
+//!
+//!     cargo run --release -p rkarm-core --example tree_timing [-- path/to/arm.urdf]
+//!
+//! (from the repository root). Python-side figures and the peers:
+//! `benches/bench_tree.py`.
 
+#[path = "common/mod.rs"]
+mod common;
+use rkarm_core::control::{simulate, simulate_batch, BatchOptions, ClosedLoop, Controller, Law, Reference, Stepping};
+use rkarm_core::integrate::steppers::Scheme;
+use rkarm_core::integrate::system::OdeSystem;
+use rkarm_core::methods::registry::find;
+use rkarm_core::methods::tableau::Tableau;
+use rkarm_core::models::tree::TreeWorkspace;
 use rkarm_core::models::urdf::{from_urdf_file, UrdfOptions};
-use rkarm_core::models::ArmModel;
+use rkarm_core::models::{ArmModel, RigidBodyTree};
+use std::hint::black_box;
+use std::sync::atomic::{AtomicBool, AtomicUsize};
 use std::time::Instant;
+
+const CALLS: u32 = 300_000;
+
+/// Best of five of `f` run CALLS times, in ns per call.
+fn ns_per_call(f: impl FnMut()) -> f64 {
+    common::ns_per_call(CALLS, 5, f)
+}
+
+/// Not inlined, so that the loop cannot hoist any of its work.
+#[inline(never)]
+fn aba(t: &RigidBodyTree, q: &[f64], qd: &[f64], tau: &[f64], dd: &mut [f64], ws: &mut TreeWorkspace<f64>) {
+    t.forward_dynamics(q, qd, tau, dd, ws).unwrap();
+}
+
+#[inline(never)]
+fn gravity(t: &RigidBodyTree, q: &[f64], g: &mut [f64], ws: &mut TreeWorkspace<f64>) {
+    t.gravity(q, g, ws).unwrap();
+}
+
 fn main() {
-    let arm =
-        from_urdf_file(std::path::Path::new("python/rkarm/robots/puma560.urdf"), &UrdfOptions::default()).unwrap();
-    let t = arm.tree;
-    let mut ws = t.workspace::<f64>();
-    let q = [0.3, -0.2, 0.5, 0.1, 0.7, -0.4];
-    let mut qdd = [0.0; 6];
-    let n = 200_000;
-    for _ in 0..3 {
-        let s = Instant::now();
-        let mut acc = 0.0;
-        for k in 0..n {
-            let mut qq = q;
-            qq[0] += k as f64 * 1e-9;
-            t.forward_dynamics(&qq, &q, &q, &mut qdd, &mut ws).unwrap();
-            acc += qdd[0];
-        }
-        println!("aba {:.1} ns per call ({acc})", s.elapsed().as_nanos() as f64 / n as f64);
+    let packed_only = std::env::args().any(|a| a == "--packed");
+    let path = std::env::args()
+        .nth(1)
+        .filter(|a| a != "--packed")
+        .unwrap_or_else(|| "python/rkarm/robots/puma560.urdf".into());
+    let tree = from_urdf_file(std::path::Path::new(&path), &UrdfOptions::default()).unwrap().tree;
+    let n = tree.dof();
+    let mut ws = tree.workspace::<f64>();
+    let q: Vec<f64> = (0..n).map(|i| 0.3 - 0.17 * i as f64).collect();
+    let qd: Vec<f64> = (0..n).map(|i| 0.5 - 0.21 * i as f64).collect();
+    let (mut dd, mut g) = (vec![0.0; n], vec![0.0; n]);
+    let fd = ns_per_call(|| aba(&tree, black_box(&q), &qd, &qd, &mut dd, &mut ws));
+    let gv = ns_per_call(|| gravity(&tree, black_box(&q), &mut g, &mut ws));
+    let law = Law::PdGravity { kp: vec![100.0; n], kd: vec![20.0; n] };
+    let mut sys = ClosedLoop::new(tree, Controller::new(law, Reference::SetPoint(vec![0.2; n]))).unwrap();
+    let mut u = vec![0.0; 3 * n];
+    u[n..2 * n].copy_from_slice(&q);
+    u[2 * n..].copy_from_slice(&qd);
+    let mut du = vec![0.0; 3 * n];
+    let rhs = ns_per_call(|| sys.rhs(0.0, black_box(&u), &mut du).unwrap());
+    let scheme = Scheme::Tableau(Tableau::from_spec(find("RK4").unwrap()));
+    let step = (0..5)
+        .map(|_| {
+            let start = Instant::now();
+            let fixed = Stepping::Fixed { h: 0.001 };
+            let tr = simulate(&scheme, &mut sys, (0.0, 10.0), &u, &fixed, Some(&[10.0]), &mut |_| true).unwrap();
+            start.elapsed().as_nanos() as f64 / tr.nsteps as f64
+        })
+        .fold(f64::INFINITY, f64::min);
+    // a batch of 1 runs one by one (recording every step for its metrics), one of 48 in packs of SIMD lanes
+    let batch = |runs: usize| {
+        let loops = vec![sys.clone(); runs];
+        let u0 = vec![u.clone(); runs];
+        let fixed = Stepping::Fixed { h: 0.001 };
+        let opts = BatchOptions { span: (0.0, 2.0), stepping: &fixed, t_eval: None, threads: 1 };
+        let (abort, done) = (AtomicBool::new(false), AtomicUsize::new(0));
+        let start = Instant::now();
+        simulate_batch(&scheme, &loops, &u0, &opts, &abort, &done).unwrap();
+        start.elapsed().as_nanos() as f64 / (runs as f64 * 2000.0)
+    };
+    if packed_only {
+        // for a profiler: the packed batch alone
+        println!("packed: {:.1} ns per run and step", batch(480));
+        return;
     }
+    let (one, packed) = (batch(1), batch(48));
+    println!("{path} ({n} joints)");
+    println!("forward dynamics (ABA, checked entry): {fd:.1} ns per call");
+    println!("gravity torques (checked entry):       {gv:.1} ns per call");
+    println!("closed-loop rhs, PD + gravity:         {rhs:.1} ns per call");
+    println!("closed-loop RK4 step, PD + gravity:    {step:.1} ns per step");
+    println!("  in a batch, one by one (1 thread):   {one:.1} ns per run and step");
+    println!("  in a batch of 48, packed (1 thread): {packed:.1} ns per run and step");
 }

@@ -67,7 +67,7 @@ pub fn simulate_batch<M: ArmModel>(
         crate::integrate::driver::validate_t_eval(ts, opts.span, 1e-12)?;
     }
     let plan = PackPlan::new(scheme, opts);
-    let width = if plan.is_some() { lane_width() } else { 0 };
+    let width = if plan.is_some() { lane_width::<M>() } else { 0 };
     // packs of `width` runs stepped together, the rest one by one
     let jobs: Vec<(usize, usize)> = match width {
         0 => (0..loops.len()).map(|i| (i, 1)).collect(),
@@ -78,8 +78,9 @@ pub fn simulate_batch<M: ArmModel>(
             .par_iter()
             .map(|&(start, len)| {
                 let range = start..start + len;
-                // a few runs alone would leave most of a pack's lanes empty: one by one then
-                let fills = len * 4 >= pack_width(len);
+                // a pack costs all its lanes, a run alone about as much as two to four of them
+                // (tree_timing, batch_timing): a quarter of a pack or less runs one by one
+                let fills = len * 4 > pack_width::<M>(len);
                 let packed = match (&plan, width > 0 && fills && !abort.load(Ordering::Relaxed)) {
                     (Some(plan), true) => run_pack(plan, &loops[range.clone()], &u0[range.clone()], abort),
                     _ => None,

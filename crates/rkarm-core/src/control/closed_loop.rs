@@ -32,8 +32,8 @@ pub(crate) struct LoopCore<T: Real, M: ArmModel> {
     pub law: Law<T>,
     /// |tau_i| <= limit_i (None: unlimited).
     pub limit: Option<Vec<T>>,
-    /// The paper's PID on the nominal model without limits: theta'' = FD(tau = 0) + tau_hat.
-    pub fast_paper_pid: bool,
+    /// A law on the nominal model without limits that skips part of the work.
+    pub shortcut: Shortcut,
     /// The reference at t (the caller loads it) and the law's work vectors.
     pub scratch: LawScratch<T>,
     /// The plant's workspace (the caller loads it); it serves the law's model too unless
@@ -46,12 +46,12 @@ pub(crate) struct LoopCore<T: Real, M: ArmModel> {
 }
 
 impl<T: Real, M: ArmModel> LoopCore<T, M> {
-    pub fn new((plant, model): (&M, &M), law: Law<T>, limit: Option<Vec<T>>, fast_paper_pid: bool) -> LoopCore<T, M> {
+    pub fn new((plant, model): (&M, &M), law: Law<T>, limit: Option<Vec<T>>, shortcut: Shortcut) -> LoopCore<T, M> {
         let n = plant.dof();
         LoopCore {
             law,
             limit,
-            fast_paper_pid,
+            shortcut,
             scratch: LawScratch::new(n),
             ws: plant.workspace(),
             model_ws: (!plant.shares_loaded(model)).then(|| model.workspace()),
@@ -73,19 +73,60 @@ impl<T: Real, M: ArmModel> LoopCore<T, M> {
     }
 
     /// theta'' of the plant under continuous control, and the applied torque
-    /// in `self.tau` (except on the fast paper-PID path, which never forms it).
+    /// in `self.tau` (except on a [`Shortcut`], which never forms it).
     #[inline(always)]
     pub fn accelerations(&mut self, (plant, model): (&M, &M), x: &[T], theta: &[T], dtheta: &[T], ddtheta: &mut [T]) {
-        if self.fast_paper_pid {
-            // theta'' = -M^-1 (c + G) + tau_hat: one O(n) pass, no M
-            self.law.torque_hat(x, theta, dtheta, &mut self.tau_hat, &self.scratch);
-            plant.forward_dynamics_loaded(dtheta, &self.scratch.zeros, ddtheta, &mut self.ws);
-            for (a, th) in ddtheta.iter_mut().zip(&self.tau_hat) {
-                *a += *th;
+        match self.shortcut {
+            Shortcut::PaperPid => {
+                // theta'' = -M^-1 (c + G) + tau_hat: one O(n) pass, no M
+                self.law.torque_hat(x, theta, dtheta, &mut self.tau_hat, &self.scratch);
+                plant.forward_dynamics_loaded(dtheta, &self.scratch.zeros, ddtheta, &mut self.ws);
+                for (a, th) in ddtheta.iter_mut().zip(&self.tau_hat) {
+                    *a += *th;
+                }
             }
-        } else {
-            self.command(model, x, theta, dtheta);
-            plant.forward_dynamics_loaded(dtheta, &self.tau, ddtheta, &mut self.ws);
+            Shortcut::GravityCancelled => {
+                // theta'' = M^-1 (Kp e + Kd e' - c): the law's G(q) and the plant's cancel
+                let mut pd = std::mem::take(&mut self.scratch.v);
+                self.law.pd_torque(theta, dtheta, &mut pd, &self.scratch);
+                plant.forward_dynamics_gravity_cancelled_loaded(
+                    dtheta,
+                    &pd,
+                    ddtheta,
+                    &mut self.ws,
+                    &mut self.scratch.g,
+                );
+                self.scratch.v = pd;
+            }
+            Shortcut::None => {
+                self.command(model, x, theta, dtheta);
+                plant.forward_dynamics_loaded(dtheta, &self.tau, ddtheta, &mut self.ws);
+            }
+        }
+    }
+}
+
+/// Work a law on the controller's nominal model (the plant itself) without
+/// torque limits can skip, the same dynamics in exact arithmetic.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Shortcut {
+    /// Every law: the applied torque, then the plant's forward dynamics.
+    None,
+    /// The paper's PID: theta'' = FD(tau = 0) + tau_hat (no mass matrix).
+    PaperPid,
+    /// PD + gravity: the forward dynamics of Kp e + Kd e' with gravity left
+    /// out ([`ArmModel::forward_dynamics_gravity_cancelled_loaded`]).
+    GravityCancelled,
+}
+
+impl Shortcut {
+    /// The shortcut of `controller` on `plant`, if any.
+    fn of<M: ArmModel>(controller: &Controller<M>, plant: &M) -> Shortcut {
+        let nominal = controller.torque_limit.is_none() && controller.model.as_ref().is_none_or(|m| m == plant);
+        match controller.law {
+            Law::PaperPid { .. } if nominal => Shortcut::PaperPid,
+            Law::PdGravity { .. } if nominal => Shortcut::GravityCancelled,
+            _ => Shortcut::None,
         }
     }
 }
@@ -112,12 +153,10 @@ impl<M: ArmModel> ClosedLoop<M> {
         let n = plant.dof();
         controller.validate(n)?;
         let model = controller.model.clone().unwrap_or_else(|| plant.clone());
-        let fast_paper_pid = matches!(controller.law, Law::PaperPid { .. })
-            && controller.torque_limit.is_none()
-            && controller.model.as_ref().is_none_or(|m| *m == plant);
+        let shortcut = Shortcut::of(&controller, &plant);
         let law = Law::pack::<1>(&[&controller.law]).expect("one law packs with itself");
         let limit = controller.torque_limit.as_ref().map(|l| as_lanes(l).to_vec());
-        let core = LoopCore::new((&plant, &model), law, limit, fast_paper_pid);
+        let core = LoopCore::new((&plant, &model), law, limit, shortcut);
         Ok(ClosedLoop { plant, controller, model, held: None, max_rate: DEFAULT_MAX_RATE, core, fma: has_fma() })
     }
 
@@ -160,9 +199,9 @@ impl<M: ArmModel> ClosedLoop<M> {
         self.held.is_some()
     }
 
-    /// Whether the paper's PID takes its O(n) shortcut (nominal model, no limits).
-    pub(crate) fn fast_paper_pid(&self) -> bool {
-        self.core.fast_paper_pid
+    /// The work the law skips on the nominal model without limits.
+    pub(crate) fn shortcut(&self) -> Shortcut {
+        self.core.shortcut
     }
 
     /// Hold `tau` (sampled control) or release it (None: continuous).

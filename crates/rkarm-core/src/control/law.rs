@@ -405,6 +405,17 @@ impl<T: Real> Law<T> {
         }
     }
 
+    /// PD + gravity only: its torque without G(q), Kp e + Kd e', into `out`
+    /// (the reference in `s`).
+    #[inline(always)]
+    pub(crate) fn pd_torque(&self, theta: &[T], dtheta: &[T], out: &mut [T], s: &LawScratch<T>) {
+        if let Law::PdGravity { kp, kd } = self {
+            for i in 0..theta.len() {
+                out[i] = pd(kp[i], kd[i], i, s, theta, dtheta);
+            }
+        }
+    }
+
     /// The paper's PID only: tau_hat = Kp e + Kd e' + Ki x (the reference in `s`).
     #[inline(always)]
     pub(crate) fn torque_hat(&self, x: &[T], theta: &[T], dtheta: &[T], tau_hat: &mut [T], s: &LawScratch<T>) {

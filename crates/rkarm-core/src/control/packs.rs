@@ -24,7 +24,7 @@
 //! with FMA, which the sin/cos uses), none otherwise.
 
 use super::batch::{BatchOptions, BatchRun};
-use super::closed_loop::{ClosedLoop, LoopCore};
+use super::closed_loop::{ClosedLoop, LoopCore, Shortcut};
 use super::law::Law;
 use super::metrics::MetricsAccumulator;
 use super::reference::Reference;
@@ -40,22 +40,29 @@ use crate::models::lanes::{as_lanes, as_lanes_mut};
 use crate::models::{ArmModel, Lanes, Real};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// Runs per pack with AVX-512 and with AVX2: three vectors per number, so
-/// that independent instructions hide each other's latency (the dynamics
-/// are chains of dependent operations). Chosen by timing the candidate
-/// widths with `cargo run --release -p rkarm-core --example batch_timing`
-/// (docs/sweeps.md gives the batch's figures).
-pub(crate) const AVX512_PACK: usize = 24;
-pub(crate) const AVX2_PACK: usize = 12;
+/// Runs per pack: one SIMD vector per number (8 lanes with AVX-512, 4 with
+/// AVX2) times the model's [`ArmModel::PACK_VECTORS`]. Several vectors per
+/// number let independent instructions hide each other's latency (the
+/// dynamics are chains of dependent operations) while a pack's workspace
+/// stays in registers and the first-level cache; the planar chain's is
+/// small and takes three, the tree's spatial inertias take one. Chosen by
+/// timing the candidate widths with `cargo run --release -p rkarm-core
+/// --example batch_timing` (the chain) and `--example tree_timing -- --packed`
+/// (the tree); docs/sweeps.md gives the batch's figures.
+pub(crate) const AVX512_LANES: usize = 8;
+pub(crate) const AVX2_LANES: usize = 4;
+/// The pack widths of the two [`ArmModel::PACK_VECTORS`] the kernels are compiled for.
+pub(crate) const AVX512_PACK: usize = 3 * AVX512_LANES;
+pub(crate) const AVX2_PACK: usize = 3 * AVX2_LANES;
 
-/// How many runs this processor steps together (0: packs are not used).
-pub(crate) fn lane_width() -> usize {
-    supported_widths().next().unwrap_or(0)
+/// How many runs of model `M` this processor steps together (0: packs are not used).
+pub(crate) fn lane_width<M: ArmModel>() -> usize {
+    supported_widths::<M>().next().unwrap_or(0)
 }
 
-/// The pack widths this processor runs, widest first.
-pub(crate) fn supported_widths() -> impl Iterator<Item = usize> {
-    [AVX512_PACK, AVX2_PACK].into_iter().filter(|&w| supported(w))
+/// The pack widths this processor runs for model `M`, widest first.
+pub(crate) fn supported_widths<M: ArmModel>() -> impl Iterator<Item = usize> {
+    [AVX512_LANES * M::PACK_VECTORS, AVX2_LANES * M::PACK_VECTORS].into_iter().filter(|&w| supported(w))
 }
 
 /// Whether this processor runs packs of `width` (the instructions its kernel is compiled for).
@@ -67,8 +74,8 @@ pub(crate) fn supported(width: usize) -> bool {
             && std::arch::is_x86_feature_detected!("avx512dq")
             && std::arch::is_x86_feature_detected!("avx512vl");
         match width {
-            AVX512_PACK => fma && avx512,
-            AVX2_PACK => fma && std::arch::is_x86_feature_detected!("avx2"),
+            AVX512_PACK | AVX512_LANES => fma && avx512,
+            AVX2_PACK | AVX2_LANES => fma && std::arch::is_x86_feature_detected!("avx2"),
             _ => false,
         }
     }
@@ -132,13 +139,13 @@ pub(crate) fn run_pack<M: ArmModel>(
     u0: &[Vec<f64>],
     abort: &AtomicBool,
 ) -> Option<Vec<BatchRun>> {
-    run_pack_at(pack_width(loops.len()), plan, loops, u0, abort)
+    run_pack_at(pack_width::<M>(loops.len()), plan, loops, u0, abort)
 }
 
 /// The narrowest pack this processor runs that holds `runs` runs (0: none):
 /// a batch's last, partial pack pays for its empty lanes.
-pub(crate) fn pack_width(runs: usize) -> usize {
-    supported_widths().filter(|&w| w >= runs).last().unwrap_or(0)
+pub(crate) fn pack_width<M: ArmModel>(runs: usize) -> usize {
+    supported_widths::<M>().filter(|&w| w >= runs).last().unwrap_or(0)
 }
 
 /// [`run_pack`] with packs of `width` (None unless [`supported`]); the
@@ -188,20 +195,33 @@ unsafe fn kernel<M: ArmModel>(
     abort: &AtomicBool,
 ) -> Option<Vec<BatchRun>> {
     let n = loops[0].n();
+    // SAFETY (all): the caller checked supported(width): AVX-512F/DQ/VL and FMA, or AVX2 and FMA
+    if M::PACK_VECTORS == 1 {
+        // a run-time count of links only
+        return match width {
+            AVX512_LANES => unsafe {
+                run_pack_avx512::<AVX512_LANES, _, _>(plan, loops.try_into().ok()?, u0, abort, AnyLinks(n))
+            },
+            _ => unsafe { run_pack_avx2::<AVX2_LANES, _, _>(plan, loops.try_into().ok()?, u0, abort, AnyLinks(n)) },
+        };
+    }
     match (width, n) {
-        // SAFETY (all four): the caller checked supported(width): AVX-512F/DQ/VL and FMA, or AVX2 and FMA
-        (AVX512_PACK, 2) => unsafe { run_pack_avx512(plan, loops.try_into().ok()?, u0, abort, Links::<2>) },
-        (AVX512_PACK, _) => unsafe { run_pack_avx512(plan, loops.try_into().ok()?, u0, abort, AnyLinks(n)) },
-        (_, 2) => unsafe { run_pack_avx2(plan, loops.try_into().ok()?, u0, abort, Links::<2>) },
-        _ => unsafe { run_pack_avx2(plan, loops.try_into().ok()?, u0, abort, AnyLinks(n)) },
+        (AVX512_PACK, 2) => unsafe {
+            run_pack_avx512::<AVX512_PACK, _, _>(plan, loops.try_into().ok()?, u0, abort, Links::<2>)
+        },
+        (AVX512_PACK, _) => unsafe {
+            run_pack_avx512::<AVX512_PACK, _, _>(plan, loops.try_into().ok()?, u0, abort, AnyLinks(n))
+        },
+        (_, 2) => unsafe { run_pack_avx2::<AVX2_PACK, _, _>(plan, loops.try_into().ok()?, u0, abort, Links::<2>) },
+        _ => unsafe { run_pack_avx2::<AVX2_PACK, _, _>(plan, loops.try_into().ok()?, u0, abort, AnyLinks(n)) },
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
-unsafe fn run_pack_avx512<L: LinkCount, M: ArmModel>(
+unsafe fn run_pack_avx512<const N: usize, L: LinkCount, M: ArmModel>(
     plan: &PackPlan<'_>,
-    loops: &[ClosedLoop<M>; AVX512_PACK],
+    loops: &[ClosedLoop<M>; N],
     u0: &[Vec<f64>],
     abort: &AtomicBool,
     links: L,
@@ -211,9 +231,9 @@ unsafe fn run_pack_avx512<L: LinkCount, M: ArmModel>(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn run_pack_avx2<L: LinkCount, M: ArmModel>(
+unsafe fn run_pack_avx2<const N: usize, L: LinkCount, M: ArmModel>(
     plan: &PackPlan<'_>,
-    loops: &[ClosedLoop<M>; AVX2_PACK],
+    loops: &[ClosedLoop<M>; N],
     u0: &[Vec<f64>],
     abort: &AtomicBool,
     links: L,
@@ -269,7 +289,7 @@ impl<'a, const N: usize, L: LinkCount, M: ArmModel> Pack<'a, N, L, M> {
                 && l.plant() == first.plant()
                 && l.model() == first.model()
                 && l.max_rate() == first.max_rate()
-                && l.fast_paper_pid() == first.fast_paper_pid()
+                && l.shortcut() == first.shortcut()
                 && l.controller().period.is_none()
                 && !l.is_held()
         };
@@ -283,7 +303,7 @@ impl<'a, const N: usize, L: LinkCount, M: ArmModel> Pack<'a, N, L, M> {
             // a run without a limit clamps at infinity: the same numbers
             (0..n).map(|i| Lanes(std::array::from_fn(|r| limits[r].map_or(f64::INFINITY, |l| l[i])))).collect()
         });
-        let core = LoopCore::new((first.plant(), first.model()), law, limit, first.fast_paper_pid());
+        let core = LoopCore::new((first.plant(), first.model()), law, limit, first.shortcut());
         let reference = |r: usize| &loops[r].controller().reference;
         let shared_reference = (1..N).all(|r| reference(r) == reference(0));
         let q = std::array::from_fn(|_| vec![0.0; n]);
@@ -474,7 +494,7 @@ fn step_pack<const N: usize, L: LinkCount, M: ArmModel>(
     }
     let y0: Vec<f64> = (0..dim * N).map(|i| u0[i % N][i / N]).collect();
     // the torque at the start of a step comes with its first stage (unless that stage is handed on or never forms it)
-    let tau_from_first_stage = !tab.fsal && !pack.core.fast_paper_pid;
+    let tau_from_first_stage = !tab.fsal && pack.core.shortcut == Shortcut::None;
     let records = PackRecords::new(&pack, plan.picks.clone());
     let mut sys = PackSystem { pack, records, record_next: None };
     let mut run = FixedRun::new(TableauStepper::new(tab, N * dim), plan.span, &y0, plan.h, vec![]).ok()?;

@@ -32,6 +32,15 @@ pub trait ArmModel: Clone + Debug + PartialEq + Send + Sync {
     /// routines read, with their scratch (nothing is allocated per call).
     type Workspace<T: Real>: Clone + Debug + Send + Sync;
 
+    /// SIMD vectors per number when a batch steps this model's runs
+    /// together ([`crate::control::simulate_batch`]): 3 (12 runs per pack
+    /// with AVX2) or 1 (4 runs), the only two the pack kernels are compiled
+    /// for. More vectors hide the latency of the recursions' dependent
+    /// operations; fewer keep a pack's workspace in registers and the
+    /// first-level cache. A model whose per-body data are large (the tree's
+    /// 6x6 articulated inertias) is faster with 1.
+    const PACK_VECTORS: usize = 3;
+
     /// Degrees of freedom (joints).
     fn dof(&self) -> usize;
 
@@ -55,7 +64,31 @@ pub trait ArmModel: Clone + Debug + PartialEq + Send + Sync {
     fn inverse_dynamics_loaded<T: Real>(&self, dtheta: &[T], ddtheta: &[T], tau: &mut [T], ws: &mut Self::Workspace<T>);
 
     /// G(q) into `out`, `ws` loaded at the positions.
-    fn gravity_loaded<T: Real>(&self, out: &mut [T], ws: &Self::Workspace<T>);
+    fn gravity_loaded<T: Real>(&self, out: &mut [T], ws: &mut Self::Workspace<T>);
+
+    /// q'' = M^-1 (tau - c) into `ddtheta`, `ws` loaded at the positions:
+    /// the forward dynamics with G(q) cancelled, as PD + gravity on the
+    /// nominal model commands it (the law's G and the plant's cancel
+    /// exactly). `g` is scratch of length dof. By default G is added to tau
+    /// and the forward dynamics subtracts it again (the same bits as the law
+    /// followed by [`forward_dynamics_loaded`](Self::forward_dynamics_loaded));
+    /// a model whose recursion takes gravity as a parameter (the tree: its
+    /// base acceleration) leaves it out instead and saves the G(q) pass.
+    #[inline(always)]
+    fn forward_dynamics_gravity_cancelled_loaded<T: Real>(
+        &self,
+        dtheta: &[T],
+        tau: &[T],
+        ddtheta: &mut [T],
+        ws: &mut Self::Workspace<T>,
+        g: &mut [T],
+    ) {
+        self.gravity_loaded(g, ws);
+        for (gi, t) in g.iter_mut().zip(tau) {
+            *gi = *t + *gi;
+        }
+        self.forward_dynamics_loaded(dtheta, g, ddtheta, ws);
+    }
 
     /// M(q) into `out` (dof x dof, row-major).
     fn mass_matrix<T: Scalar>(&self, theta: &[T], out: &mut [T], ws: &mut Self::Workspace<T>) -> Result<()>;
@@ -134,7 +167,7 @@ impl ArmModel for PlanarChain {
     }
 
     #[inline(always)]
-    fn gravity_loaded<T: Real>(&self, out: &mut [T], ws: &ChainWorkspace<T>) {
+    fn gravity_loaded<T: Real>(&self, out: &mut [T], ws: &mut ChainWorkspace<T>) {
         PlanarChain::gravity_loaded(self, ws.trig(), out);
     }
 

@@ -68,7 +68,7 @@ impl ArmModel for Pendula {
             tau[i] = ddtheta[i] * self.inertia(i) + ws.0[i] * self.weight_arm(i);
         }
     }
-    fn gravity_loaded<T: Real>(&self, out: &mut [T], ws: &Cosines<T>) {
+    fn gravity_loaded<T: Real>(&self, out: &mut [T], ws: &mut Cosines<T>) {
         for i in 0..self.dof() {
             out[i] = ws.0[i] * self.weight_arm(i);
         }
@@ -201,12 +201,12 @@ fn every_law_on_another_arm_is_its_one_link_runs() {
 /// equals its runs one by one, bit for bit.
 #[test]
 fn packs_of_another_arm_equal_their_runs() {
-    if packs::lane_width() == 0 {
+    if packs::lane_width::<Pendula>() == 0 {
         eprintln!("no SIMD pack kernel on this processor: packs are not used, nothing to compare");
         return;
     }
     // every pack width this processor has (AVX-512's and AVX2's kernels on an AVX-512 machine)
-    for width in packs::supported_widths() {
+    for width in packs::supported_widths::<Pendula>() {
         packs_of_pendula_equal_their_runs(width);
     }
 }
@@ -219,8 +219,9 @@ fn packs_of_pendula_equal_their_runs(width: usize) {
     for kind in 0..5 {
         let loops: Vec<ClosedLoop<Pendula>> = (0..width)
             .map(|r| {
-                // (the paper's PID limited on some runs only mixes its fast path with the general one: no pack)
-                let mut c = controller(kind, &[0, 1, 2], kind != 0 && r % 2 == 0, None);
+                // (the paper's PID or PD + gravity limited on some runs only mixes its shortcut with the
+                // general path: no pack)
+                let mut c = controller(kind, &[0, 1, 2], kind != 0 && kind != 2 && r % 2 == 0, None);
                 c.law = law(kind, &[r % 3, (r + 1) % 3, 2]);
                 ClosedLoop::new(pendula(), c).unwrap()
             })

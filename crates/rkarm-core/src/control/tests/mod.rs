@@ -234,7 +234,7 @@ fn a_batch_equals_its_runs_one_by_one() {
 /// the single-run path.
 #[test]
 fn packs_equal_their_runs_one_by_one_for_every_law() {
-    let width = packs::lane_width();
+    let width = packs::lane_width::<PlanarChain>();
     if width == 0 {
         eprintln!("no SIMD pack kernel on this processor: packs are not used, nothing to compare");
         return;
@@ -282,11 +282,12 @@ fn packs_equal_their_runs(links: usize, runs: usize) {
             let plan = packs::PackPlan::new(&scheme, &opts).expect("a fixed-step tableau packs");
             let mut results = vec![simulate_batch(&scheme, &loops, &u0s, &opts, &abort, &AtomicUsize::new(0)).unwrap()];
             // every pack width this processor has (AVX-512's and AVX2's kernels on an AVX-512 machine)
-            for w in packs::supported_widths() {
+            for w in packs::supported_widths::<PlanarChain>() {
                 let runs = runs.min(w);
                 let packed = packs::run_pack_at(w, &plan, &loops[..runs], &u0s[..runs], &abort);
-                if !(kind == 0 && limited) {
-                    // (the paper's PID with limits on some runs only mixes the fast path with the general one)
+                if !((kind == 0 || kind == 2) && limited) {
+                    // (the paper's PID or PD + gravity with limits on some runs only mixes its shortcut with
+                    // the general path)
                     let what = format!("{links} links, law {kind}, limited {limited}: no pack of {w}");
                     results.push(packed.unwrap_or_else(|| panic!("{what}")));
                 }
@@ -322,7 +323,7 @@ fn packs_equal_their_runs(links: usize, runs: usize) {
 #[test]
 fn a_pack_with_a_diverging_run_falls_back_to_one_by_one() {
     use std::sync::atomic::{AtomicBool, AtomicUsize};
-    let runs = packs::lane_width();
+    let runs = packs::lane_width::<PlanarChain>();
     if runs == 0 {
         eprintln!("no SIMD pack kernel on this processor: packs are not used, nothing to compare");
         return;

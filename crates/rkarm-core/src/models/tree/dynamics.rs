@@ -8,11 +8,11 @@ use super::spatial::{
 };
 use super::{JointKind, RigidBodyTree};
 use crate::error::{CoreError, Result};
-use crate::models::lanes::{Lanes, Real};
+use crate::models::lanes::{has_fma, Lanes, Real};
 use crate::models::{trig, ArmModel, Scalar};
 
 /// What [`ArmModel::load`] computes for a [`RigidBodyTree`] at q (each
-/// body's pose in its parent's frame and the gravity torques G(q)), and the
+/// body's pose in its parent's frame), and the
 /// recursions' per-body scratch, so that no call allocates.
 #[derive(Debug, Clone)]
 pub struct TreeWorkspace<T> {
@@ -20,9 +20,6 @@ pub struct TreeWorkspace<T> {
     rot: Vec<M3<T>>,
     /// Origin of body i in its parent's frame.
     trans: Vec<V3<T>>,
-    /// G(q): loaded with the poses because [`ArmModel::gravity_loaded`] reads
-    /// the workspace without a scratch to write to.
-    gravity: Vec<T>,
     s: Scratch<T>,
 }
 
@@ -54,7 +51,6 @@ impl<T: Real> TreeWorkspace<T> {
         TreeWorkspace {
             rot: vec![zero_m(); n],
             trans: vec![zero_v(); n],
-            gravity: vec![zero(); n],
             s: Scratch {
                 vel: vec![zero_sv(); n],
                 acc: vec![zero_sv(); n],
@@ -111,6 +107,7 @@ impl RigidBodyTree {
     /// p0)` then the joint's motion, `(R0 Rot(axis, q), p0)` (Rodrigues,
     /// `Rot = c 1 + s [a]x + (1 - c) a a^T` with `(s, c) = sin_cos()`) or
     /// `(R0, p0 + q R0 axis)`.
+    #[inline(always)]
     pub(super) fn joint_pose<T: Real>(&self, i: usize, q: T, sin_cos: impl FnOnce() -> (T, T)) -> (M3<T>, V3<T>) {
         let joint = &self.bodies[i].joint;
         let (r0, p0) = (splat_m(&joint.rotation), splat_v(&joint.translation));
@@ -136,7 +133,7 @@ impl RigidBodyTree {
     /// cos (lane-wise for packs, `Scalar::sin_cos` for the checked entries).
     /// The closed loop's [`ArmModel::load`] adds G(q); the checked entries,
     /// which may not need it, do not.
-    #[inline]
+    #[inline(always)]
     fn load_poses<T: Real>(&self, q: &[T], sin_cos: impl Fn(T) -> (T, T), ws: &mut TreeWorkspace<T>) {
         for (i, &qi) in q.iter().enumerate() {
             (ws.rot[i], ws.trans[i]) = self.joint_pose(i, qi, || sin_cos(qi));
@@ -144,7 +141,7 @@ impl RigidBodyTree {
     }
 
     /// `S_i x`: the joint's motion subspace, `[axis, 0]` or `[0, axis]` in the child frame.
-    #[inline]
+    #[inline(always)]
     fn s_motion<T: Real>(&self, i: usize, x: T) -> Sv<T> {
         let a = scale(splat_v(&self.bodies[i].joint.axis), x);
         match self.bodies[i].joint.kind {
@@ -154,7 +151,7 @@ impl RigidBodyTree {
     }
 
     /// `S_i^T f`: the part of a force the joint transmits (the moment about, or force along, its axis).
-    #[inline]
+    #[inline(always)]
     fn s_dot<T: Real>(&self, i: usize, f: Sv<T>) -> T {
         let a = splat_v(&self.bodies[i].joint.axis);
         match self.bodies[i].joint.kind {
@@ -165,14 +162,14 @@ impl RigidBodyTree {
 
     /// The base's spatial acceleration `-a_g = [0, -g]`: gravity as a fictitious
     /// upward acceleration of the base (Featherstone section 5.3).
-    #[inline]
+    #[inline(always)]
     fn base_acceleration<T: Real>(&self) -> Sv<T> {
         [zero_v(), splat_v(&self.gravity.map(|g| -g))]
     }
 
     /// RNEA: `tau = M q'' + c + G` for the given rates, accelerations and base acceleration `a0`.
     #[allow(clippy::too_many_arguments)]
-    #[inline]
+    #[inline(always)]
     fn rnea<T: Real>(
         &self,
         (rot, trans): (&[M3<T>], &[V3<T>]),
@@ -199,7 +196,7 @@ impl RigidBodyTree {
     }
 
     /// RNEA's inward pass: `tau_i = S_i^T f_i`, `f_parent += X^T f_i`.
-    #[inline]
+    #[inline(always)]
     fn accumulate_forces<T: Real>(&self, rot: &[M3<T>], trans: &[V3<T>], s: &mut Scratch<T>, tau: &mut [T]) {
         for i in (0..self.dof()).rev() {
             tau[i] = self.s_dot(i, s.force[i]);
@@ -211,7 +208,7 @@ impl RigidBodyTree {
 
     /// G(q): the RNEA at q' = q'' = 0, where only the base acceleration
     /// `-a_g` propagates (`a_i = X_i a_parent`, `f_i = I_i a_i`).
-    #[inline]
+    #[inline(always)]
     fn gravity_pass<T: Real>(&self, rot: &[M3<T>], trans: &[V3<T>], s: &mut Scratch<T>, out: &mut [T]) {
         let a0 = self.base_acceleration();
         for (i, body) in self.bodies.iter().enumerate() {
@@ -225,7 +222,7 @@ impl RigidBodyTree {
     /// CRBA: composite inertias inward (`I^c_parent += X^T I^c_i X`), then
     /// `M_ii = S_i^T I^c_i S_i` and `M_ij = S_j^T (X^T ... X^T) I^c_i S_i` for
     /// every ancestor j of i; all other entries are zero (`out` dof x dof, row-major).
-    #[inline]
+    #[inline(always)]
     fn crba<T: Real>(&self, rot: &[M3<T>], trans: &[V3<T>], s: &mut Scratch<T>, out: &mut [T]) {
         let n = self.dof();
         out.iter_mut().for_each(|x| *x = zero());
@@ -251,7 +248,7 @@ impl RigidBodyTree {
     }
 
     /// ABA: q'' = M^-1 (tau - c - G) in O(n), gravity as the base acceleration `a0`.
-    #[inline]
+    #[inline(always)]
     fn aba<T: Real>(
         &self,
         (rot, trans): (&[M3<T>], &[V3<T>]),
@@ -274,7 +271,7 @@ impl RigidBodyTree {
 
     /// ABA's first pass: velocities, `c_i = v_i x S_i q'_i` (in `acc`),
     /// `I^A_i = I_i` and `p^A_i = v_i x* I_i v_i` (in `force`).
-    #[inline]
+    #[inline(always)]
     fn aba_outward<T: Real>(&self, rot: &[M3<T>], trans: &[V3<T>], qd: &[T], s: &mut Scratch<T>) {
         for (i, body) in self.bodies.iter().enumerate() {
             let vp = body.parent.map_or(zero_sv(), |p| s.vel[p]);
@@ -291,7 +288,7 @@ impl RigidBodyTree {
     /// ABA's second pass: `U_i`, `D_i`, `u_i`, and the articulated inertia
     /// and bias force each body passes to its parent,
     /// `I^a = I^A - U D^-1 U^T`, `p^a = p^A + I^a c + U D^-1 u`.
-    #[inline]
+    #[inline(always)]
     fn aba_inward<T: Real>(&self, rot: &[M3<T>], trans: &[V3<T>], qd: &[T], tau: &[T], s: &mut Scratch<T>) {
         for i in (0..self.dof()).rev() {
             let u6 = s.art[i].apply(self.s_motion(i, T::splat(1.0)));
@@ -319,7 +316,85 @@ impl RigidBodyTree {
     }
 }
 
+/// The closed loop's entries (load, forward and inverse dynamics, G), each
+/// with a twin compiled for AVX2 and FMA that the [`ArmModel`] methods call
+/// where the processor has them, so that a pack's lanes are AVX2 vectors.
+/// The tree's recursions are too large to be inlined into the packs'
+/// kernels as the planar chain's are; compiled apart from them, without the
+/// twins they would be plain x86-64 (two lanes per instruction, FMA in
+/// software). Both give the same bits ([`Real::mul_add`] rounds once either way).
+impl RigidBodyTree {
+    #[inline(always)]
+    fn load_lanes<const N: usize>(&self, theta: &[Lanes<N>], ws: &mut TreeWorkspace<Lanes<N>>) {
+        self.load_poses(theta, sin_cos_lanes, ws);
+    }
+
+    /// The ABA with base acceleration `a0` (gravity, or none).
+    #[inline(always)]
+    fn forward_dynamics_any<T: Real>(
+        &self,
+        (dtheta, tau, ddtheta): (&[T], &[T], &mut [T]),
+        a0: Sv<T>,
+        ws: &mut TreeWorkspace<T>,
+    ) {
+        self.aba((&ws.rot, &ws.trans), dtheta, tau, a0, &mut ws.s, ddtheta);
+    }
+
+    #[inline(always)]
+    fn inverse_dynamics_any<T: Real>(&self, dtheta: &[T], ddtheta: &[T], tau: &mut [T], ws: &mut TreeWorkspace<T>) {
+        let a0 = self.base_acceleration();
+        self.rnea((&ws.rot, &ws.trans), |i| dtheta[i], |i| ddtheta[i], a0, &mut ws.s, tau);
+    }
+
+    #[inline(always)]
+    fn gravity_any<T: Real>(&self, out: &mut [T], ws: &mut TreeWorkspace<T>) {
+        self.gravity_pass(&ws.rot, &ws.trans, &mut ws.s, out);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn load_fma<const N: usize>(&self, theta: &[Lanes<N>], ws: &mut TreeWorkspace<Lanes<N>>) {
+        self.load_lanes(theta, ws);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn forward_dynamics_fma<T: Real>(&self, args: (&[T], &[T], &mut [T]), a0: Sv<T>, ws: &mut TreeWorkspace<T>) {
+        self.forward_dynamics_any(args, a0, ws);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn inverse_dynamics_fma<T: Real>(
+        &self,
+        dtheta: &[T],
+        ddtheta: &[T],
+        tau: &mut [T],
+        ws: &mut TreeWorkspace<T>,
+    ) {
+        self.inverse_dynamics_any(dtheta, ddtheta, tau, ws);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn gravity_fma<T: Real>(&self, out: &mut [T], ws: &mut TreeWorkspace<T>) {
+        self.gravity_any(out, ws);
+    }
+
+    /// The ABA with base acceleration `a0`, by its twin where the processor has AVX2 and FMA.
+    #[inline(always)]
+    fn forward_dynamics_with<T: Real>(&self, args: (&[T], &[T], &mut [T]), a0: Sv<T>, ws: &mut TreeWorkspace<T>) {
+        #[cfg(target_arch = "x86_64")]
+        if has_fma() {
+            // SAFETY: the processor has AVX2 and FMA (checked just above)
+            return unsafe { self.forward_dynamics_fma(args, a0, ws) };
+        }
+        self.forward_dynamics_any(args, a0, ws);
+    }
+}
+
 /// A pack's (sin, cos) lane by lane, as the planar chain's packs load theirs.
+#[inline(always)]
 fn sin_cos_lanes<const N: usize>(x: Lanes<N>) -> (Lanes<N>, Lanes<N>) {
     let (s, c) = trig::sin_cos_lanes(&x.0);
     (Lanes(s), Lanes(c))
@@ -327,6 +402,10 @@ fn sin_cos_lanes<const N: usize>(x: Lanes<N>) -> (Lanes<N>, Lanes<N>) {
 
 impl ArmModel for RigidBodyTree {
     type Workspace<T: Real> = TreeWorkspace<T>;
+
+    /// Measured with `cargo run --release -p rkarm-core --example tree_timing -- benches/data/arm7.urdf --packed`
+    /// and the pack width changed: a pack of 12 spills its 6x6 inertias to memory.
+    const PACK_VECTORS: usize = 1;
 
     fn dof(&self) -> usize {
         RigidBodyTree::dof(self)
@@ -337,24 +416,49 @@ impl ArmModel for RigidBodyTree {
     }
 
     /// Each body's pose in its parent (sin and cos lane-wise by
-    /// [`trig::sin_cos_lanes`]), then G(q).
+    /// [`trig::sin_cos_lanes`]).
     fn load<const N: usize>(&self, theta: &[Lanes<N>], ws: &mut TreeWorkspace<Lanes<N>>) {
-        self.load_poses(theta, sin_cos_lanes, ws);
-        self.gravity_pass(&ws.rot, &ws.trans, &mut ws.s, &mut ws.gravity);
+        #[cfg(target_arch = "x86_64")]
+        if has_fma() {
+            // SAFETY: the processor has AVX2 and FMA (checked just above)
+            return unsafe { self.load_fma(theta, ws) };
+        }
+        self.load_lanes(theta, ws);
     }
 
     fn forward_dynamics_loaded<T: Real>(&self, dtheta: &[T], tau: &[T], ddtheta: &mut [T], ws: &mut TreeWorkspace<T>) {
-        let a0 = self.base_acceleration();
-        self.aba((&ws.rot, &ws.trans), dtheta, tau, a0, &mut ws.s, ddtheta);
+        self.forward_dynamics_with((dtheta, tau, ddtheta), self.base_acceleration(), ws);
+    }
+
+    /// The ABA without the base acceleration: no G(q) pass at all.
+    fn forward_dynamics_gravity_cancelled_loaded<T: Real>(
+        &self,
+        dtheta: &[T],
+        tau: &[T],
+        ddtheta: &mut [T],
+        ws: &mut TreeWorkspace<T>,
+        _g: &mut [T],
+    ) {
+        self.forward_dynamics_with((dtheta, tau, ddtheta), zero_sv(), ws);
     }
 
     fn inverse_dynamics_loaded<T: Real>(&self, dtheta: &[T], ddtheta: &[T], tau: &mut [T], ws: &mut TreeWorkspace<T>) {
-        let a0 = self.base_acceleration();
-        self.rnea((&ws.rot, &ws.trans), |i| dtheta[i], |i| ddtheta[i], a0, &mut ws.s, tau);
+        #[cfg(target_arch = "x86_64")]
+        if has_fma() {
+            // SAFETY: the processor has AVX2 and FMA (checked just above)
+            return unsafe { self.inverse_dynamics_fma(dtheta, ddtheta, tau, ws) };
+        }
+        self.inverse_dynamics_any(dtheta, ddtheta, tau, ws);
     }
 
-    fn gravity_loaded<T: Real>(&self, out: &mut [T], ws: &TreeWorkspace<T>) {
-        out.copy_from_slice(&ws.gravity);
+    /// The RNEA's gravity pass (computed when a law asks, not by the load).
+    fn gravity_loaded<T: Real>(&self, out: &mut [T], ws: &mut TreeWorkspace<T>) {
+        #[cfg(target_arch = "x86_64")]
+        if has_fma() {
+            // SAFETY: the processor has AVX2 and FMA (checked just above)
+            return unsafe { self.gravity_fma(out, ws) };
+        }
+        self.gravity_any(out, ws);
     }
 
     /// By the CRBA.

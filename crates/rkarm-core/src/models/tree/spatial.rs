@@ -23,64 +23,64 @@ pub(crate) fn zero<T: Real>() -> T {
     T::splat(0.0)
 }
 
-#[inline]
+#[inline(always)]
 pub(crate) fn zero_v<T: Real>() -> V3<T> {
     [zero(); 3]
 }
 
-#[inline]
+#[inline(always)]
 pub(crate) fn zero_m<T: Real>() -> M3<T> {
     [[zero(); 3]; 3]
 }
 
-#[inline]
+#[inline(always)]
 pub(crate) fn zero_sv<T: Real>() -> Sv<T> {
     [zero_v(); 2]
 }
 
-#[inline]
+#[inline(always)]
 pub(crate) fn splat_v<T: Real>(x: &[f64; 3]) -> V3<T> {
     x.map(T::splat)
 }
 
-#[inline]
+#[inline(always)]
 pub(crate) fn splat_m<T: Real>(x: &[[f64; 3]; 3]) -> M3<T> {
     x.map(|r| r.map(T::splat))
 }
 
-#[inline]
+#[inline(always)]
 pub(crate) fn add<T: Real>(a: V3<T>, b: V3<T>) -> V3<T> {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 
-#[inline]
+#[inline(always)]
 pub(crate) fn sub<T: Real>(a: V3<T>, b: V3<T>) -> V3<T> {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
-#[inline]
+#[inline(always)]
 pub(crate) fn scale<T: Real>(a: V3<T>, s: T) -> V3<T> {
     [a[0] * s, a[1] * s, a[2] * s]
 }
 
-#[inline]
+#[inline(always)]
 pub(crate) fn dot<T: Real>(a: V3<T>, b: V3<T>) -> T {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-#[inline]
+#[inline(always)]
 pub(crate) fn cross<T: Real>(a: V3<T>, b: V3<T>) -> V3<T> {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
 /// `m v`.
-#[inline]
+#[inline(always)]
 pub(crate) fn mv<T: Real>(m: &M3<T>, v: V3<T>) -> V3<T> {
     [dot(m[0], v), dot(m[1], v), dot(m[2], v)]
 }
 
 /// `m^T v`.
-#[inline]
+#[inline(always)]
 pub(crate) fn mtv<T: Real>(m: &M3<T>, v: V3<T>) -> V3<T> {
     let mut out = zero_v();
     for (row, &vi) in m.iter().zip(&v) {
@@ -89,49 +89,49 @@ pub(crate) fn mtv<T: Real>(m: &M3<T>, v: V3<T>) -> V3<T> {
     out
 }
 
-#[inline]
+#[inline(always)]
 pub(crate) fn transpose<T: Real>(m: &M3<T>) -> M3<T> {
     std::array::from_fn(|i| std::array::from_fn(|j| m[j][i]))
 }
 
 /// `a b`.
-#[inline]
+#[inline(always)]
 pub(crate) fn mm<T: Real>(a: &M3<T>, b: &M3<T>) -> M3<T> {
     let bt = transpose(b);
     std::array::from_fn(|i| std::array::from_fn(|j| dot(a[i], bt[j])))
 }
 
-#[inline]
+#[inline(always)]
 pub(crate) fn madd<T: Real>(a: &M3<T>, b: &M3<T>) -> M3<T> {
     std::array::from_fn(|i| add(a[i], b[i]))
 }
 
-#[inline]
+#[inline(always)]
 pub(crate) fn msub<T: Real>(a: &M3<T>, b: &M3<T>) -> M3<T> {
     std::array::from_fn(|i| sub(a[i], b[i]))
 }
 
 /// `a b^T s`.
-#[inline]
+#[inline(always)]
 pub(crate) fn outer<T: Real>(a: V3<T>, b: V3<T>, s: T) -> M3<T> {
     std::array::from_fn(|i| scale(b, a[i] * s))
 }
 
 /// `[a]x`, the matrix of `v -> a x v`.
-#[inline]
+#[inline(always)]
 pub(crate) fn skew<T: Real>(a: V3<T>) -> M3<T> {
     let z = zero();
     [[z, -a[2], a[1]], [a[2], z, -a[0]], [-a[1], a[0], z]]
 }
 
 /// `r a r^T`: a matrix of child coordinates in parent coordinates.
-#[inline]
+#[inline(always)]
 pub(crate) fn rotate<T: Real>(r: &M3<T>, a: &M3<T>) -> M3<T> {
     mm(&mm(r, a), &transpose(r))
 }
 
 /// `s (|c|^2 1 - c c^T) = -s [c]x [c]x`: a point mass's inertia about the origin.
-#[inline]
+#[inline(always)]
 pub(crate) fn point_inertia<T: Real>(c: V3<T>, s: T) -> M3<T> {
     let d = dot(c, c) * s;
     let mut out = outer(c, c, -s);
@@ -143,36 +143,36 @@ pub(crate) fn point_inertia<T: Real>(c: V3<T>, s: T) -> M3<T> {
 
 /// A parent's motion vector in the child's coordinates: `X m` with
 /// `X = [r^T 0; -r^T [p]x r^T]` (Featherstone eq. 2.24).
-#[inline]
+#[inline(always)]
 pub(crate) fn motion_to_child<T: Real>(r: &M3<T>, p: V3<T>, m: Sv<T>) -> Sv<T> {
     [mtv(r, m[0]), mtv(r, add(m[1], cross(m[0], p)))]
 }
 
 /// A child's force vector in the parent's coordinates: `X^T f`.
-#[inline]
+#[inline(always)]
 pub(crate) fn force_to_parent<T: Real>(r: &M3<T>, p: V3<T>, f: Sv<T>) -> Sv<T> {
     let lin = mv(r, f[1]);
     [add(mv(r, f[0]), cross(p, lin)), lin]
 }
 
 /// `v x m`, the spatial cross product of motion vectors (eq. 2.31).
-#[inline]
+#[inline(always)]
 pub(crate) fn cross_motion<T: Real>(v: Sv<T>, m: Sv<T>) -> Sv<T> {
     [cross(v[0], m[0]), add(cross(v[0], m[1]), cross(v[1], m[0]))]
 }
 
 /// `v x* f`, the spatial cross product of a motion and a force vector (eq. 2.32).
-#[inline]
+#[inline(always)]
 pub(crate) fn cross_force<T: Real>(v: Sv<T>, f: Sv<T>) -> Sv<T> {
     [add(cross(v[0], f[0]), cross(v[1], f[1])), cross(v[0], f[1])]
 }
 
-#[inline]
+#[inline(always)]
 pub(crate) fn add_sv<T: Real>(a: Sv<T>, b: Sv<T>) -> Sv<T> {
     [add(a[0], b[0]), add(a[1], b[1])]
 }
 
-#[inline]
+#[inline(always)]
 pub(crate) fn scale_sv<T: Real>(a: Sv<T>, s: T) -> Sv<T> {
     [scale(a[0], s), scale(a[1], s)]
 }
@@ -189,23 +189,23 @@ pub(crate) struct RigidInertia<T> {
 }
 
 impl<T: Real> RigidInertia<T> {
-    #[inline]
+    #[inline(always)]
     pub(crate) fn zero() -> RigidInertia<T> {
         RigidInertia { m: zero(), h: zero_v(), i: zero_m() }
     }
 
-    #[inline]
+    #[inline(always)]
     pub(crate) fn splat(x: &RigidInertia<f64>) -> RigidInertia<T> {
         RigidInertia { m: T::splat(x.m), h: splat_v(&x.h), i: splat_m(&x.i) }
     }
 
     /// The momentum `I v`: `[I_O w + h x v_O, m v_O - h x w]`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn apply(&self, v: Sv<T>) -> Sv<T> {
         [add(mv(&self.i, v[0]), cross(self.h, v[1])), sub(scale(v[1], self.m), cross(self.h, v[0]))]
     }
 
-    #[inline]
+    #[inline(always)]
     pub(crate) fn add(&self, o: &RigidInertia<T>) -> RigidInertia<T> {
         RigidInertia { m: self.m + o.m, h: add(self.h, o.h), i: madd(&self.i, &o.i) }
     }
@@ -213,7 +213,7 @@ impl<T: Real> RigidInertia<T> {
     /// The inertia in the parent frame, the child's pose there `(r, p)`:
     /// `X^T I X` (eq. 2.66), by `h' = r h + m p` and the parallel-axis shift
     /// `I' = r I r^T - [h_r]x [p]x - [p]x [h_r]x - m [p]x [p]x`, `h_r = r h`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn in_parent(&self, r: &M3<T>, p: V3<T>) -> RigidInertia<T> {
         let hr = mv(r, self.h);
         let (sp, sh) = (skew(p), skew(hr));
@@ -234,7 +234,7 @@ pub(crate) struct ArtInertia<T> {
 
 impl<T: Real> ArtInertia<T> {
     /// A rigid body's 6x6 inertia: `a = I_O`, `b = [h]x`, `c = m 1`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn from_rigid(x: &RigidInertia<T>) -> ArtInertia<T> {
         let mut c = zero_m();
         for (k, row) in c.iter_mut().enumerate() {
@@ -244,18 +244,18 @@ impl<T: Real> ArtInertia<T> {
     }
 
     /// `I m = [a w + b v, b^T w + c v]`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn apply(&self, m: Sv<T>) -> Sv<T> {
         [add(mv(&self.a, m[0]), mv(&self.b, m[1])), add(mtv(&self.b, m[0]), mv(&self.c, m[1]))]
     }
 
-    #[inline]
+    #[inline(always)]
     pub(crate) fn add(&self, o: &ArtInertia<T>) -> ArtInertia<T> {
         ArtInertia { a: madd(&self.a, &o.a), b: madd(&self.b, &o.b), c: madd(&self.c, &o.c) }
     }
 
     /// `self - u u^T s` (the rank-one update `I^a = I^A - U D^-1 U^T`).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn sub_outer(&self, u: Sv<T>, s: T) -> ArtInertia<T> {
         ArtInertia {
             a: msub(&self.a, &outer(u[0], u[0], s)),
@@ -267,7 +267,7 @@ impl<T: Real> ArtInertia<T> {
     /// `X^T I X` in the parent frame, the child's pose there `(r, p)`: rotate
     /// every block, then with `P = [p]x`: `a' = a + P b^T - b P - P c P`,
     /// `b' = b + P c`, `c' = c`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn in_parent(&self, r: &M3<T>, p: V3<T>) -> ArtInertia<T> {
         let (a, b, c) = (rotate(r, &self.a), rotate(r, &self.b), rotate(r, &self.c));
         let sp = skew(p);

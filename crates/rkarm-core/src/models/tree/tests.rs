@@ -332,7 +332,9 @@ fn gravity_is_the_gradient_of_the_potential() {
 }
 
 /// Reference: the same routines run on one lane (`Lanes<1>`) per state, bit
-/// for bit, and the `f64` checked entries (libm's sin/cos there) to 1e-12.
+/// for bit, and the `f64` checked entries (libm's sin/cos there) to 1e-12;
+/// the gravity-cancelled forward dynamics against the forward dynamics of
+/// tau + G(q) (1e-12).
 #[test]
 fn lanes_equal_single_runs() {
     let tree = random_tree(3, DEFAULT_GRAVITY);
@@ -353,7 +355,7 @@ fn lanes_equal_single_runs() {
     let (mut id4, mut fd4, mut g4) = (vec![z4; n], vec![z4; n], vec![z4; n]);
     tree.inverse_dynamics_loaded(&qd4, &qdd4, &mut id4, &mut ws4);
     tree.forward_dynamics_loaded(&qd4, &tau4, &mut fd4, &mut ws4);
-    tree.gravity_loaded(&mut g4, &ws4);
+    tree.gravity_loaded(&mut g4, &mut ws4);
     for (r, [q, qd, qdd, tau]) in states.iter().enumerate() {
         let one = |x: &[f64]| -> Vec<Lanes<1>> { x.iter().map(|&v| Lanes([v])).collect() };
         let mut ws1 = tree.workspace::<Lanes<1>>();
@@ -362,7 +364,7 @@ fn lanes_equal_single_runs() {
         let (mut id1, mut fd1, mut g1) = (vec![z1; n], vec![z1; n], vec![z1; n]);
         tree.inverse_dynamics_loaded(&one(qd), &one(qdd), &mut id1, &mut ws1);
         tree.forward_dynamics_loaded(&one(qd), &one(tau), &mut fd1, &mut ws1);
-        tree.gravity_loaded(&mut g1, &ws1);
+        tree.gravity_loaded(&mut g1, &mut ws1);
         let lane = |x: &[Lanes<4>]| -> Vec<f64> { x.iter().map(|v| v.0[r]).collect() };
         let single = |x: &[Lanes<1>]| -> Vec<f64> { x.iter().map(|v| v.0[0]).collect() };
         assert_eq!(lane(&id4), single(&id1));
@@ -377,6 +379,14 @@ fn lanes_equal_single_runs() {
         assert_close("lanes inverse", &lane(&id4), &id, 1e-12);
         assert_close("lanes forward", &lane(&fd4), &fd, 1e-12);
         assert_close("lanes gravity", &lane(&g4), &g, 1e-12);
+
+        // the ABA with gravity cancelled (no base acceleration) against the
+        // forward dynamics of tau + G(q), which cancels G inside the ABA
+        let mut cancelled = vec![z4; n];
+        tree.forward_dynamics_gravity_cancelled_loaded(&qd4, &tau4, &mut cancelled, &mut ws4, &mut vec![z4; n]);
+        let tau_g: Vec<f64> = tau.iter().zip(&g).map(|(t, g)| t + g).collect();
+        tree.forward_dynamics(q, qd, &tau_g, &mut fd, &mut ws).unwrap();
+        assert_close("gravity cancelled", &lane(&cancelled), &fd, 1e-12);
     }
 }
 

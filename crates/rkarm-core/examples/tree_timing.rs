@@ -43,8 +43,8 @@ fn gravity(t: &RigidBodyTree, q: &[f64], g: &mut [f64], ws: &mut TreeWorkspace<f
 fn main() {
     let packed_only = std::env::args().any(|a| a == "--packed");
     let path = std::env::args()
-        .nth(1)
-        .filter(|a| a != "--packed")
+        .skip(1)
+        .find(|a| !a.starts_with("--"))
         .unwrap_or_else(|| "python/rkarm/robots/puma560.urdf".into());
     let tree = from_urdf_file(std::path::Path::new(&path), &UrdfOptions::default()).unwrap().tree;
     let n = tree.dof();

@@ -78,8 +78,8 @@ pub fn simulate_batch<M: ArmModel>(
             .par_iter()
             .map(|&(start, len)| {
                 let range = start..start + len;
-                // a pack costs all its lanes, a run alone about as much as two to four of them
-                // (tree_timing, batch_timing): a quarter of a pack or less runs one by one
+                // a pack costs all its lanes, and a tree's run alone about three of its four
+                // (tree_timing): a quarter of a pack or less runs one by one
                 let fills = len * 4 > pack_width::<M>(len);
                 let packed = match (&plan, width > 0 && fills && !abort.load(Ordering::Relaxed)) {
                     (Some(plan), true) => run_pack(plan, &loops[range.clone()], &u0[range.clone()], abort),

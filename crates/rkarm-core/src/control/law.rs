@@ -381,10 +381,11 @@ impl<T: Real> Law<T> {
                     tau[i] = ki[i].mul_add(x[i], pd(kp[i], kd[i], i, s, theta, dtheta));
                 }
             }
-            Law::PdGravity { kp, kd } => {
+            Law::PdGravity { .. } => {
                 model.gravity_loaded(&mut s.g, ws);
-                for i in 0..n {
-                    tau[i] = pd(kp[i], kd[i], i, s, theta, dtheta) + s.g[i];
+                self.pd_torque(theta, dtheta, tau, s);
+                for (t, g) in tau.iter_mut().zip(&s.g) {
+                    *t += *g;
                 }
             }
             Law::ComputedTorque { kp, kd, ki } => {

@@ -62,6 +62,7 @@ pub(crate) fn lane_width<M: ArmModel>() -> usize {
 
 /// The pack widths this processor runs for model `M`, widest first.
 pub(crate) fn supported_widths<M: ArmModel>() -> impl Iterator<Item = usize> {
+    const { assert!(M::PACK_VECTORS == 1 || M::PACK_VECTORS == 3, "the pack kernels take 1 or 3 vectors per number") };
     [AVX512_LANES * M::PACK_VECTORS, AVX2_LANES * M::PACK_VECTORS].into_iter().filter(|&w| supported(w))
 }
 

@@ -220,8 +220,13 @@ fn packs_of_pendula_equal_their_runs(width: usize) {
         let loops: Vec<ClosedLoop<Pendula>> = (0..width)
             .map(|r| {
                 // (the paper's PID or PD + gravity limited on some runs only mixes its shortcut with the
-                // general path: no pack)
-                let mut c = controller(kind, &[0, 1, 2], kind != 0 && kind != 2 && r % 2 == 0, None);
+                // general path: no pack; PD + gravity is limited on every run instead)
+                let limited = match kind {
+                    0 => false,
+                    2 => true,
+                    _ => r % 2 == 0,
+                };
+                let mut c = controller(kind, &[0, 1, 2], limited, None);
                 c.law = law(kind, &[r % 3, (r + 1) % 3, 2]);
                 ClosedLoop::new(pendula(), c).unwrap()
             })

@@ -124,6 +124,27 @@ pub(crate) fn skew<T: Real>(a: V3<T>) -> M3<T> {
     [[z, -a[2], a[1]], [a[2], z, -a[0]], [-a[1], a[0], z]]
 }
 
+/// `[p]x m`, with the skew matrix's zeros left out (the same bits as
+/// `mm(&skew(p), m)`: a product with an exact zero adds nothing).
+#[inline(always)]
+pub(crate) fn skew_mul<T: Real>(p: V3<T>, m: &M3<T>) -> M3<T> {
+    std::array::from_fn(|j| {
+        let (k, l) = ((j + 1) % 3, (j + 2) % 3);
+        std::array::from_fn(|c| p[k] * m[l][c] - p[l] * m[k][c])
+    })
+}
+
+/// `m [p]x`, with the skew matrix's zeros left out (the same bits as `mm(m, &skew(p))`).
+#[inline(always)]
+pub(crate) fn mul_skew<T: Real>(m: &M3<T>, p: V3<T>) -> M3<T> {
+    std::array::from_fn(|r| {
+        std::array::from_fn(|j| {
+            let (k, l) = ((j + 1) % 3, (j + 2) % 3);
+            m[r][k] * p[l] - m[r][l] * p[k]
+        })
+    })
+}
+
 /// `r a r^T`: a matrix of child coordinates in parent coordinates.
 #[inline(always)]
 pub(crate) fn rotate<T: Real>(r: &M3<T>, a: &M3<T>) -> M3<T> {
@@ -270,9 +291,8 @@ impl<T: Real> ArtInertia<T> {
     #[inline(always)]
     pub(crate) fn in_parent(&self, r: &M3<T>, p: V3<T>) -> ArtInertia<T> {
         let (a, b, c) = (rotate(r, &self.a), rotate(r, &self.b), rotate(r, &self.c));
-        let sp = skew(p);
-        let pc = mm(&sp, &c);
-        let a = msub(&madd(&a, &mm(&sp, &transpose(&b))), &madd(&mm(&b, &sp), &mm(&pc, &sp)));
+        let pc = skew_mul(p, &c);
+        let a = msub(&madd(&a, &skew_mul(p, &transpose(&b))), &madd(&mul_skew(&b, p), &mul_skew(&pc, p)));
         ArtInertia { a, b: madd(&b, &pc), c }
     }
 }

@@ -588,3 +588,17 @@ fn viscous_damping_is_a_force_against_the_rates() {
     assert!(tree.clone().with_damping(vec![0.0; 2]).is_err());
     assert_eq!(tree.with_damping(vec![0.0; n]).unwrap().damping(), vec![0.0; n]);
 }
+
+/// The skew products leave out the skew matrix's zeros and nothing else: the
+/// same bits as the full 3x3 products (a product with an exact zero adds nothing).
+#[test]
+fn skew_products_are_the_full_products_bit_for_bit() {
+    let mut rng = Rng::new(29);
+    for _ in 0..200 {
+        let p = random_vec(&mut rng, -2.0, 2.0);
+        let m: M3<f64> = std::array::from_fn(|_| random_vec(&mut rng, -3.0, 3.0));
+        let sp = spatial::skew(p);
+        assert_eq!(spatial::skew_mul(p, &m), spatial::mm(&sp, &m));
+        assert_eq!(spatial::mul_skew(&m, p), spatial::mm(&m, &sp));
+    }
+}

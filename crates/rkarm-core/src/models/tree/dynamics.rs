@@ -1,10 +1,11 @@
 //! The tree's workspace and its three recursions (Featherstone 2008: RNEA
-//! table 5.1, CRBA table 6.2, ABA table 7.1), in body coordinates over
-//! [`Real`], and its [`ArmModel`] implementation.
+//! table 5.1, CRBA table 6.2, ABA table 7.1), in the bodies' turned frames
+//! (joint axis z, see [`TurnedOrigin`](super::TurnedOrigin)) over [`Real`],
+//! and its [`ArmModel`] implementation.
 
 use super::spatial::{
-    add, add_sv, cross_force, cross_motion, dot, force_to_parent, motion_to_child, scale, scale_sv, skew, splat_m,
-    splat_v, zero, zero_m, zero_sv, zero_v, ArtInertia, RigidInertia, Sv, M3, V3,
+    add, add_sv, cross_force, dot, force_to_parent, motion_to_child, scale, scale_sv, skew, splat_m, splat_v, zero,
+    zero_m, zero_sv, zero_v, ArtInertia, RigidInertia, Sv, M3, V3,
 };
 use super::{JointKind, RigidBodyTree};
 use crate::error::{CoreError, Result};
@@ -16,9 +17,9 @@ use crate::models::{trig, ArmModel, Scalar};
 /// recursions' per-body scratch, so that no call allocates.
 #[derive(Debug, Clone)]
 pub struct TreeWorkspace<T> {
-    /// Rotation of body i in its parent's frame (child to parent coordinates).
+    /// Rotation of body i's turned frame in its parent's (child to parent coordinates).
     rot: Vec<M3<T>>,
-    /// Origin of body i in its parent's frame.
+    /// Origin of body i in its parent's turned frame.
     trans: Vec<V3<T>>,
     s: Scratch<T>,
 }
@@ -95,7 +96,7 @@ impl RigidBodyTree {
         let mut twice = 0.0;
         for (i, body) in self.bodies.iter().enumerate() {
             let vp = body.parent.map_or(zero_sv(), |p| ws.s.vel[p]);
-            let v = add_sv(motion_to_child(&ws.rot[i], ws.trans[i], vp), self.s_motion(i, qd[i]));
+            let v = self.add_s(i, motion_to_child(&ws.rot[i], ws.trans[i], vp), qd[i]);
             let f = RigidInertia::splat(&self.spatial[i]).apply(v);
             twice += dot(v[0], f[0]) + dot(v[1], f[1]);
             ws.s.vel[i] = v;
@@ -136,27 +137,75 @@ impl RigidBodyTree {
     #[inline(always)]
     fn load_poses<T: Real>(&self, q: &[T], sin_cos: impl Fn(T) -> (T, T), ws: &mut TreeWorkspace<T>) {
         for (i, &qi) in q.iter().enumerate() {
-            (ws.rot[i], ws.trans[i]) = self.joint_pose(i, qi, || sin_cos(qi));
+            (ws.rot[i], ws.trans[i]) = self.turned_pose(i, qi, || sin_cos(qi));
         }
     }
 
-    /// `S_i x`: the joint's motion subspace, `[axis, 0]` or `[0, axis]` in the child frame.
+    /// Body i's turned frame in its parent's turned frame at `q` (the
+    /// recursions' frames, see [`TurnedOrigin`](super::TurnedOrigin)): `(T Rz(q), t)`
+    /// or `(T, t + q T e_z)`, `(T, t)` the fixed turned origin.
+    #[inline(always)]
+    fn turned_pose<T: Real>(&self, i: usize, q: T, sin_cos: impl FnOnce() -> (T, T)) -> (M3<T>, V3<T>) {
+        let origin = &self.turned[i];
+        let (r0, p0): (M3<T>, V3<T>) = (splat_m(&origin.rotation), splat_v(&origin.translation));
+        match self.bodies[i].joint.kind {
+            JointKind::Revolute => {
+                let (s, c) = sin_cos();
+                let rot = r0.map(|[x, y, z]| [x * c + y * s, y * c - x * s, z]);
+                (rot, p0)
+            }
+            JointKind::Prismatic => (r0, add(p0, scale([r0[0][2], r0[1][2], r0[2][2]], q))),
+        }
+    }
+
+    /// Which half of a spatial vector joint i's coordinate is the z entry of
+    /// (angular for a revolute joint, linear for a prismatic one).
+    #[inline(always)]
+    fn s_half(&self, i: usize) -> usize {
+        match self.bodies[i].joint.kind {
+            JointKind::Revolute => 0,
+            JointKind::Prismatic => 1,
+        }
+    }
+
+    /// `S_i x`: the joint's motion subspace, `x e_z` in the angular or the linear half.
     #[inline(always)]
     fn s_motion<T: Real>(&self, i: usize, x: T) -> Sv<T> {
-        let a = scale(splat_v(&self.bodies[i].joint.axis), x);
-        match self.bodies[i].joint.kind {
-            JointKind::Revolute => [a, zero_v()],
-            JointKind::Prismatic => [zero_v(), a],
-        }
+        let mut m = zero_sv();
+        m[self.s_half(i)][2] = x;
+        m
+    }
+
+    /// `m + S_i x`.
+    #[inline(always)]
+    fn add_s<T: Real>(&self, i: usize, mut m: Sv<T>, x: T) -> Sv<T> {
+        m[self.s_half(i)][2] += x;
+        m
     }
 
     /// `S_i^T f`: the part of a force the joint transmits (the moment about, or force along, its axis).
     #[inline(always)]
     fn s_dot<T: Real>(&self, i: usize, f: Sv<T>) -> T {
-        let a = splat_v(&self.bodies[i].joint.axis);
+        f[self.s_half(i)][2]
+    }
+
+    /// `v x S_i x` (`w x e_z = [w_y, -w_x, 0]`): the velocity-product term of the joint's motion.
+    #[inline(always)]
+    fn cross_s<T: Real>(&self, i: usize, v: Sv<T>, x: T) -> Sv<T> {
+        let zx = |w: V3<T>| [w[1] * x, -(w[0] * x), zero()];
         match self.bodies[i].joint.kind {
-            JointKind::Revolute => dot(a, f[0]),
-            JointKind::Prismatic => dot(a, f[1]),
+            JointKind::Revolute => [zx(v[0]), zx(v[1])],
+            JointKind::Prismatic => [zero_v(), zx(v[0])],
+        }
+    }
+
+    /// `I S_i`, a column of the articulated inertia `[a b; b^T c]`.
+    #[inline(always)]
+    fn s_column<T: Real>(&self, i: usize, art: &ArtInertia<T>) -> Sv<T> {
+        let col = |m: &M3<T>| [m[0][2], m[1][2], m[2][2]];
+        match self.bodies[i].joint.kind {
+            JointKind::Revolute => [col(&art.a), art.b[2]],
+            JointKind::Prismatic => [col(&art.b), col(&art.c)],
         }
     }
 
@@ -181,10 +230,9 @@ impl RigidBodyTree {
     ) {
         for (i, body) in self.bodies.iter().enumerate() {
             let (vp, ap) = body.parent.map_or((zero_sv(), a0), |p| (s.vel[p], s.acc[p]));
-            let vj = self.s_motion(i, qd(i));
-            let v = add_sv(motion_to_child(&rot[i], trans[i], vp), vj);
-            let a = add_sv(motion_to_child(&rot[i], trans[i], ap), self.s_motion(i, qdd(i)));
-            let a = add_sv(a, cross_motion(v, vj));
+            let v = self.add_s(i, motion_to_child(&rot[i], trans[i], vp), qd(i));
+            let a = self.add_s(i, motion_to_child(&rot[i], trans[i], ap), qdd(i));
+            let a = add_sv(a, self.cross_s(i, v, qd(i)));
             let inertia = RigidInertia::splat(&self.spatial[i]);
             s.force[i] = add_sv(inertia.apply(a), cross_force(v, inertia.apply(v)));
             (s.vel[i], s.acc[i]) = (v, a);
@@ -265,7 +313,7 @@ impl RigidBodyTree {
             let a = add_sv(motion_to_child(&rot[i], trans[i], ap), s.acc[i]);
             let x = (s.u[i] - dot(s.u6[i][0], a[0]) - dot(s.u6[i][1], a[1])) * s.dinv[i];
             qdd[i] = x;
-            s.acc[i] = add_sv(a, self.s_motion(i, x));
+            s.acc[i] = self.add_s(i, a, x);
         }
     }
 
@@ -275,11 +323,10 @@ impl RigidBodyTree {
     fn aba_outward<T: Real>(&self, rot: &[M3<T>], trans: &[V3<T>], qd: &[T], s: &mut Scratch<T>) {
         for (i, body) in self.bodies.iter().enumerate() {
             let vp = body.parent.map_or(zero_sv(), |p| s.vel[p]);
-            let vj = self.s_motion(i, qd[i]);
-            let v = add_sv(motion_to_child(&rot[i], trans[i], vp), vj);
+            let v = self.add_s(i, motion_to_child(&rot[i], trans[i], vp), qd[i]);
             let inertia = RigidInertia::splat(&self.spatial[i]);
             s.vel[i] = v;
-            s.acc[i] = cross_motion(v, vj);
+            s.acc[i] = self.cross_s(i, v, qd[i]);
             s.art[i] = ArtInertia::from_rigid(&inertia);
             s.force[i] = cross_force(v, inertia.apply(v));
         }
@@ -291,7 +338,7 @@ impl RigidBodyTree {
     #[inline(always)]
     fn aba_inward<T: Real>(&self, rot: &[M3<T>], trans: &[V3<T>], qd: &[T], tau: &[T], s: &mut Scratch<T>) {
         for i in (0..self.dof()).rev() {
-            let u6 = s.art[i].apply(self.s_motion(i, T::splat(1.0)));
+            let u6 = self.s_column(i, &s.art[i]);
             let dinv = self.s_dot(i, u6).recip();
             let mut u = tau[i] - self.s_dot(i, s.force[i]);
             if let Some(&d) = self.damping.get(i) {

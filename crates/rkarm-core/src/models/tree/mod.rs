@@ -96,12 +96,48 @@ pub struct Pose<T> {
 pub struct RigidBodyTree {
     bodies: Vec<Body>,
     gravity: [f64; 3],
-    /// Each body's spatial inertia about its own origin.
+    /// Each body's spatial inertia about its own origin, in its turned frame (see [`TurnedOrigin`]).
     spatial: Vec<RigidInertia<f64>>,
+    /// Each joint's fixed origin between turned frames.
+    turned: Vec<TurnedOrigin>,
     /// Each prismatic axis in the parent frame (`rotation axis`), the direction its child moves.
     axis_in_parent: Vec<[f64; 3]>,
     /// Viscous joint damping: joint i feels `-damping[i] q'_i` (empty: none, the rigid bodies alone).
     damping: Vec<f64>,
+}
+
+/// The recursions' frames: body i's frame turned about its origin so that
+/// its joint axis is z (`x_body = A_i x_turned`, `A_i e_z = axis`, from
+/// [`z_to`]). The joint's motion subspace is then a unit vector, `S q' =
+/// [0, 0, q', 0, 0, 0]` (revolute) or `[0, 0, 0, 0, 0, q']` (prismatic):
+/// `S^T f` reads one entry, `I S` one column, and the joint's rotation is
+/// `Rz(q)`, whatever the axis. The results in joint space (M, c, G, tau,
+/// q'') do not depend on the body frames; [`RigidBodyTree::forward_kinematics`]
+/// still reports the URDF frames.
+#[derive(Debug, Clone, PartialEq)]
+struct TurnedOrigin {
+    /// `A_parent^T R0 A_i` (`A_parent` = 1 for the base): the turned child frame's
+    /// rotation in the turned parent frame at q = 0.
+    rotation: M3<f64>,
+    /// `A_parent^T p0`: the child origin in the turned parent frame.
+    translation: [f64; 3],
+}
+
+/// A rotation `A` with `A e_z = axis` (`axis` a unit vector): the rotation
+/// about `e_z x axis` taking e_z to the axis, `A = 1 + [k]x + [k]x^2 / (1 +
+/// z)`, `k = e_z x axis`; for `z < 0` that of `-axis` with its x and y columns
+/// negated (`A diag(1, -1, -1)`, still a rotation), so that no step divides by
+/// a small `1 + z`. Exact (entries 0 and +-1) for the axes +-x, +-y, +-z.
+fn z_to(axis: [f64; 3]) -> M3<f64> {
+    let flip = axis[2] < 0.0;
+    let [x, y, z] = if flip { axis.map(|v| -v) } else { axis };
+    let w = 1.0 / (1.0 + z);
+    let a = [[1.0 - x * x * w, -x * y * w, x], [-x * y * w, 1.0 - y * y * w, y], [-x, -y, z]];
+    if flip {
+        a.map(|r| [r[0], -r[1], -r[2]])
+    } else {
+        a
+    }
 }
 
 /// URDF's rotation from roll, pitch, yaw (radians): `R = Rz(yaw) Ry(pitch)
@@ -256,9 +292,21 @@ impl RigidBodyTree {
                 subtree[p] += subtree[i];
             }
         }
-        let spatial = bodies.iter().map(|b| b.inertial.spatial()).collect();
+        let turn: Vec<M3<f64>> = bodies.iter().map(|b| z_to(b.joint.axis)).collect();
+        let spatial = bodies.iter().zip(&turn).map(|(b, a)| b.inertial.spatial().turned(a)).collect();
+        let turned = bodies
+            .iter()
+            .zip(&turn)
+            .map(|(b, a)| {
+                let up = b.parent.map_or(spatial::identity(), |p| spatial::transpose(&turn[p]));
+                TurnedOrigin {
+                    rotation: spatial::mm(&spatial::mm(&up, &b.joint.rotation), a),
+                    translation: spatial::mv(&up, b.joint.translation),
+                }
+            })
+            .collect();
         let axis_in_parent = bodies.iter().map(|b| spatial::mv(&b.joint.rotation, b.joint.axis)).collect();
-        Ok(RigidBodyTree { bodies, gravity, spatial, axis_in_parent, damping: vec![] })
+        Ok(RigidBodyTree { bodies, gravity, spatial, turned, axis_in_parent, damping: vec![] })
     }
 
     /// The same tree with viscous joint damping: joint i then feels the force

@@ -117,6 +117,11 @@ pub(crate) fn outer<T: Real>(a: V3<T>, b: V3<T>, s: T) -> M3<T> {
     std::array::from_fn(|i| scale(b, a[i] * s))
 }
 
+/// The 3x3 identity.
+pub(crate) fn identity() -> M3<f64> {
+    std::array::from_fn(|i| std::array::from_fn(|j| if i == j { 1.0 } else { 0.0 }))
+}
+
 /// `[a]x`, the matrix of `v -> a x v`.
 #[inline(always)]
 pub(crate) fn skew<T: Real>(a: V3<T>) -> M3<T> {
@@ -176,12 +181,6 @@ pub(crate) fn force_to_parent<T: Real>(r: &M3<T>, p: V3<T>, f: Sv<T>) -> Sv<T> {
     [add(mv(r, f[0]), cross(p, lin)), lin]
 }
 
-/// `v x m`, the spatial cross product of motion vectors (eq. 2.31).
-#[inline(always)]
-pub(crate) fn cross_motion<T: Real>(v: Sv<T>, m: Sv<T>) -> Sv<T> {
-    [cross(v[0], m[0]), add(cross(v[0], m[1]), cross(v[1], m[0]))]
-}
-
 /// `v x* f`, the spatial cross product of a motion and a force vector (eq. 2.32).
 #[inline(always)]
 pub(crate) fn cross_force<T: Real>(v: Sv<T>, f: Sv<T>) -> Sv<T> {
@@ -224,6 +223,13 @@ impl<T: Real> RigidInertia<T> {
     #[inline(always)]
     pub(crate) fn apply(&self, v: Sv<T>) -> Sv<T> {
         [add(mv(&self.i, v[0]), cross(self.h, v[1])), sub(scale(v[1], self.m), cross(self.h, v[0]))]
+    }
+
+    /// The same inertia in a frame turned by `a` about the same origin
+    /// (`x_old = a x_new`): `(m, a^T h, a^T I_O a)`.
+    pub(crate) fn turned(&self, a: &M3<T>) -> RigidInertia<T> {
+        let at = transpose(a);
+        RigidInertia { m: self.m, h: mv(&at, self.h), i: rotate(&at, &self.i) }
     }
 
     #[inline(always)]

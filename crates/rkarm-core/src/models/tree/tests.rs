@@ -602,3 +602,29 @@ fn skew_products_are_the_full_products_bit_for_bit() {
         assert_eq!(spatial::mul_skew(&m, p), spatial::mm(&m, &sp));
     }
 }
+
+/// `z_to(axis)` is a rotation taking e_z to the axis, on random axes of either
+/// sign of z and near -z (where the unflipped formula divides by 1 + z ~ 0),
+/// and exact for the coordinate axes (entries 0 and +-1, checked against the
+/// rotations written out by hand).
+#[test]
+fn z_to_is_a_rotation_onto_the_axis() {
+    let mut rng = Rng::new(31);
+    let mut axes: Vec<[f64; 3]> = (0..200).map(|_| random_vec(&mut rng, -1.0, 1.0)).collect();
+    axes.push([1e-9, -2e-9, -1.0]);
+    for a in axes {
+        let n = spatial::dot(a, a).sqrt();
+        let a = spatial::scale(a, 1.0 / n);
+        let r = z_to(a);
+        assert_close("A e_z", &[r[0][2], r[1][2], r[2][2]], &a, 1e-15);
+        let rtr = spatial::mm(&spatial::transpose(&r), &r);
+        assert_close("A^T A", rtr.as_flattened(), I3.as_flattened(), 1e-15);
+        assert!((spatial::dot(r[0], spatial::cross(r[1], r[2])) - 1.0).abs() < 1e-14);
+    }
+    assert_eq!(z_to([0.0, 0.0, 1.0]), I3);
+    assert_eq!(z_to([0.0, 0.0, -1.0]), [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]]);
+    assert_eq!(z_to([1.0, 0.0, 0.0]), [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]);
+    assert_eq!(z_to([0.0, 1.0, 0.0]), [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]);
+    assert_eq!(z_to([-1.0, 0.0, 0.0]), [[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]]);
+    assert_eq!(z_to([0.0, -1.0, 0.0]), [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]);
+}

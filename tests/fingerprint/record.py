@@ -309,7 +309,9 @@ def _record_trajectory(rec: Recorder, key: str, tr: rkarm.Trajectory) -> None:
             rec.float(f"{key}/{name}_samples", values[idx], scale=scales[name])
     rec.float(f"{key}/theta_final", tr.theta[-1], scale=_largest(tr.theta))
     rec.float(f"{key}/tau_final", tr.tau[-1], scale=_largest(tr.tau))
-    _record_metrics(rec, f"{key}/metrics", {k: [row[k] for row in tr.metrics()] for k in tr.metrics()[0]})
+    # the IAE of a joint held where it starts (its error round-off all along) on the integral's scale
+    metrics = {k: [row[k] for row in tr.metrics()] for k in tr.metrics()[0]}
+    _record_metrics(rec, f"{key}/metrics", metrics, {"iae": scales["integral"]})
 
 
 #: Metrics that are differences of nearly equal numbers, and the magnitude they are differences of:
@@ -317,9 +319,10 @@ def _record_trajectory(rec: Recorder, key: str, tr: rkarm.Trajectory) -> None:
 METRIC_SCALES = {"steady_state_error": 1.0, "overshoot_percent": 100.0}
 
 
-def _record_metrics(rec: Recorder, key: str, metrics: dict[str, Any]) -> None:
+def _record_metrics(rec: Recorder, key: str, metrics: dict[str, Any], scales: dict[str, float] | None = None) -> None:
+    scales = {**METRIC_SCALES, **(scales or {})}
     for name, values in metrics.items():
-        rec.float(f"{key}/{name}", values, scale=METRIC_SCALES.get(name))
+        rec.float(f"{key}/{name}", values, scale=scales.get(name))
 
 
 def record_scenarios(rec: Recorder) -> None:

@@ -150,6 +150,21 @@ pub(crate) fn mul_skew<T: Real>(m: &M3<T>, p: V3<T>) -> M3<T> {
     })
 }
 
+/// The symmetric matrix with upper triangle `f(i, j)`, `i <= j` (each entry
+/// computed once: the compiler merges the mirrored calls, which are the same
+/// arithmetic on the same operands).
+#[inline(always)]
+pub(crate) fn symmetric<T: Real>(f: impl Fn(usize, usize) -> T) -> M3<T> {
+    std::array::from_fn(|i| std::array::from_fn(|j| f(i.min(j), i.max(j))))
+}
+
+/// `r a r^T` for a symmetric `a`, exactly symmetric (the upper triangle, mirrored).
+#[inline(always)]
+pub(crate) fn rotate_symmetric<T: Real>(r: &M3<T>, a: &M3<T>) -> M3<T> {
+    let ra = mm(r, a);
+    symmetric(|i, j| dot(ra[i], r[j]))
+}
+
 /// `r a r^T`: a matrix of child coordinates in parent coordinates.
 #[inline(always)]
 pub(crate) fn rotate<T: Real>(r: &M3<T>, a: &M3<T>) -> M3<T> {
@@ -281,24 +296,28 @@ impl<T: Real> ArtInertia<T> {
         ArtInertia { a: madd(&self.a, &o.a), b: madd(&self.b, &o.b), c: madd(&self.c, &o.c) }
     }
 
-    /// `self - u u^T s` (the rank-one update `I^a = I^A - U D^-1 U^T`).
+    /// `self - u u^T s` (the rank-one update `I^a = I^A - U D^-1 U^T`),
+    /// the diagonal blocks kept exactly symmetric.
     #[inline(always)]
     pub(crate) fn sub_outer(&self, u: Sv<T>, s: T) -> ArtInertia<T> {
+        let (w, v) = (scale(u[0], s), scale(u[1], s));
         ArtInertia {
-            a: msub(&self.a, &outer(u[0], u[0], s)),
+            a: symmetric(|i, j| self.a[i][j] - w[i] * u[0][j]),
             b: msub(&self.b, &outer(u[0], u[1], s)),
-            c: msub(&self.c, &outer(u[1], u[1], s)),
+            c: symmetric(|i, j| self.c[i][j] - v[i] * u[1][j]),
         }
     }
 
     /// `X^T I X` in the parent frame, the child's pose there `(r, p)`: rotate
     /// every block, then with `P = [p]x`: `a' = a + P b^T - b P - P c P`,
-    /// `b' = b + P c`, `c' = c`.
+    /// `b' = b + P c`, `c' = c`. `a` and `c` are symmetric, and so is `a'`
+    /// (`-b P = (P b^T)^T`, as `P^T = -P`): only their upper triangles are computed.
     #[inline(always)]
     pub(crate) fn in_parent(&self, r: &M3<T>, p: V3<T>) -> ArtInertia<T> {
-        let (a, b, c) = (rotate(r, &self.a), rotate(r, &self.b), rotate(r, &self.c));
+        let (a, b, c) = (rotate_symmetric(r, &self.a), rotate(r, &self.b), rotate_symmetric(r, &self.c));
         let pc = skew_mul(p, &c);
-        let a = msub(&madd(&a, &skew_mul(p, &transpose(&b))), &madd(&mul_skew(&b, p), &mul_skew(&pc, p)));
+        let (pbt, pcp) = (skew_mul(p, &transpose(&b)), mul_skew(&pc, p));
+        let a = symmetric(|i, j| a[i][j] + pbt[i][j] + pbt[j][i] - pcp[i][j]);
         ArtInertia { a, b: madd(&b, &pc), c }
     }
 }

@@ -1,7 +1,8 @@
 //! Where a closed-loop step of a 3-D arm goes: the tree's forward dynamics
-//! (ABA), its gravity torques and the closed loop's right-hand side and RK4
-//! step under PD + gravity, timed in the core, on a URDF (default: the
-//! shipped PUMA 560):
+//! (ABA), its gravity torques, the load and ABA of one state against a pack
+//! of 4 SIMD lanes (what a batch's packs gain per state), and the closed
+//! loop's right-hand side and RK4 step under PD + gravity, timed in the
+//! core, on a URDF (default: the shipped PUMA 560):
 //!
 //!     cargo run --release -p rkarm-core --example tree_timing [-- path/to/arm.urdf]
 //!
@@ -15,6 +16,7 @@ use rkarm_core::integrate::steppers::Scheme;
 use rkarm_core::integrate::system::OdeSystem;
 use rkarm_core::methods::registry::find;
 use rkarm_core::methods::tableau::Tableau;
+use rkarm_core::models::lanes::Lanes;
 use rkarm_core::models::tree::TreeWorkspace;
 use rkarm_core::models::urdf::{from_urdf_file, UrdfOptions};
 use rkarm_core::models::{ArmModel, RigidBodyTree};
@@ -40,6 +42,32 @@ fn gravity(t: &RigidBodyTree, q: &[f64], g: &mut [f64], ws: &mut TreeWorkspace<f
     t.gravity(q, g, ws).unwrap();
 }
 
+/// The closed loop's load and ABA, as a pack of 4 lanes calls them.
+#[inline(never)]
+fn aba_lanes(
+    t: &RigidBodyTree,
+    q: &[Lanes<4>],
+    qd: &[Lanes<4>],
+    dd: &mut [Lanes<4>],
+    ws: &mut TreeWorkspace<Lanes<4>>,
+) {
+    t.load(q, ws);
+    t.forward_dynamics_loaded(qd, qd, dd, ws);
+}
+
+/// The same for one state.
+#[inline(never)]
+fn aba_loaded(
+    t: &RigidBodyTree,
+    q: &[Lanes<1>],
+    qd: &[Lanes<1>],
+    dd: &mut [Lanes<1>],
+    ws: &mut TreeWorkspace<Lanes<1>>,
+) {
+    t.load(q, ws);
+    t.forward_dynamics_loaded(qd, qd, dd, ws);
+}
+
 fn main() {
     let packed_only = std::env::args().any(|a| a == "--packed");
     let path = std::env::args()
@@ -54,6 +82,12 @@ fn main() {
     let (mut dd, mut g) = (vec![0.0; n], vec![0.0; n]);
     let fd = ns_per_call(|| aba(&tree, black_box(&q), &qd, &qd, &mut dd, &mut ws));
     let gv = ns_per_call(|| gravity(&tree, black_box(&q), &mut g, &mut ws));
+    let lanes = |x: &[f64]| -> Vec<Lanes<4>> { x.iter().map(|&v| Lanes([v, v + 0.01, v - 0.02, v + 0.03])).collect() };
+    let (q4, qd4, mut dd4, mut ws4) = (lanes(&q), lanes(&qd), vec![Lanes([0.0; 4]); n], tree.workspace::<Lanes<4>>());
+    let fd4 = ns_per_call(|| aba_lanes(&tree, black_box(&q4), &qd4, &mut dd4, &mut ws4));
+    let one = |x: &[f64]| -> Vec<Lanes<1>> { x.iter().map(|&v| Lanes([v])).collect() };
+    let (q1, qd1, mut dd1, mut ws1) = (one(&q), one(&qd), vec![Lanes([0.0]); n], tree.workspace::<Lanes<1>>());
+    let fd1 = ns_per_call(|| aba_loaded(&tree, black_box(&q1), &qd1, &mut dd1, &mut ws1));
     let law = Law::PdGravity { kp: vec![100.0; n], kd: vec![20.0; n] };
     let mut sys = ClosedLoop::new(tree, Controller::new(law, Reference::SetPoint(vec![0.2; n]))).unwrap();
     let mut u = vec![0.0; 3 * n];
@@ -90,6 +124,8 @@ fn main() {
     println!("{path} ({n} joints)");
     println!("forward dynamics (ABA, checked entry): {fd:.1} ns per call");
     println!("gravity torques (checked entry):       {gv:.1} ns per call");
+    println!("load + ABA, one state (1 lane):        {fd1:.1} ns per call");
+    println!("load + ABA, a pack of 4 lanes:         {fd4:.1} ns per call ({:.1} per state)", fd4 / 4.0);
     println!("closed-loop rhs, PD + gravity:         {rhs:.1} ns per call");
     println!("closed-loop RK4 step, PD + gravity:    {step:.1} ns per step");
     println!("  in a batch, one by one (1 thread):   {one:.1} ns per run and step");

@@ -130,27 +130,28 @@ impl RigidBodyTree {
         }
     }
 
-    /// The one computation of the poses at `q`, the caller supplying sin and
-    /// cos (lane-wise for packs, `Scalar::sin_cos` for the checked entries).
-    /// The closed loop's [`ArmModel::load`] adds G(q); the checked entries,
-    /// which may not need it, do not.
+    /// The one computation of the poses at `q`, sin and cos by [`SinCos`].
     #[inline(always)]
-    fn load_poses<T: Real>(&self, q: &[T], sin_cos: impl Fn(T) -> (T, T), ws: &mut TreeWorkspace<T>) {
+    fn load_poses<T: SinCos>(&self, q: &[T], ws: &mut TreeWorkspace<T>) {
         for (i, &qi) in q.iter().enumerate() {
-            (ws.rot[i], ws.trans[i]) = self.turned_pose(i, qi, || sin_cos(qi));
+            let sc = match self.bodies[i].joint.kind {
+                JointKind::Revolute => qi.sin_cos_of(),
+                JointKind::Prismatic => (zero(), zero()),
+            };
+            (ws.rot[i], ws.trans[i]) = self.turned_pose(i, qi, sc);
         }
     }
 
     /// Body i's turned frame in its parent's turned frame at `q` (the
     /// recursions' frames, see [`TurnedOrigin`](super::TurnedOrigin)): `(T Rz(q), t)`
-    /// or `(T, t + q T e_z)`, `(T, t)` the fixed turned origin.
+    /// or `(T, t + q T e_z)`, `(T, t)` the fixed turned origin, `(s, c)` = `(sin q, cos q)`
+    /// (unused for a prismatic joint).
     #[inline(always)]
-    fn turned_pose<T: Real>(&self, i: usize, q: T, sin_cos: impl FnOnce() -> (T, T)) -> (M3<T>, V3<T>) {
+    fn turned_pose<T: Real>(&self, i: usize, q: T, (s, c): (T, T)) -> (M3<T>, V3<T>) {
         let origin = &self.turned[i];
         let (r0, p0): (M3<T>, V3<T>) = (splat_m(&origin.rotation), splat_v(&origin.translation));
         match self.bodies[i].joint.kind {
             JointKind::Revolute => {
-                let (s, c) = sin_cos();
                 let rot = r0.map(|[x, y, z]| [x * c + y * s, y * c - x * s, z]);
                 (rot, p0)
             }
@@ -358,7 +359,7 @@ impl RigidBodyTree {
     fn checked_load<T: Scalar>(&self, theta: &[T], ws: &mut TreeWorkspace<T>) -> Result<()> {
         check_len("theta", theta, self.dof())?;
         ws.fit(self.dof());
-        self.load_poses(theta, |x: T| x.sin_cos(), ws);
+        self.load_poses(theta, ws);
         Ok(())
     }
 }
@@ -373,7 +374,7 @@ impl RigidBodyTree {
 impl RigidBodyTree {
     #[inline(always)]
     fn load_lanes<const N: usize>(&self, theta: &[Lanes<N>], ws: &mut TreeWorkspace<Lanes<N>>) {
-        self.load_poses(theta, sin_cos_lanes, ws);
+        self.load_poses(theta, ws);
     }
 
     /// The ABA with base acceleration `a0` (gravity, or none).
@@ -440,11 +441,29 @@ impl RigidBodyTree {
     }
 }
 
-/// A pack's (sin, cos) lane by lane, as the planar chain's packs load theirs.
-#[inline(always)]
-fn sin_cos_lanes<const N: usize>(x: Lanes<N>) -> (Lanes<N>, Lanes<N>) {
-    let (s, c) = trig::sin_cos_lanes(&x.0);
-    (Lanes(s), Lanes(c))
+/// (sin, cos) as a load takes them: a pack's lane by lane, as the planar
+/// chain's packs load theirs ([`trig::sin_cos_lanes`]), `Scalar::sin_cos`
+/// for the checked entries. A trait method, not a function handed on: a
+/// closure or a function item called through `Fn` is compiled apart from the
+/// AVX2 and FMA twin that calls it, and its fused multiply-adds then call a
+/// library function.
+trait SinCos: Real {
+    fn sin_cos_of(self) -> (Self, Self);
+}
+
+impl<T: Scalar> SinCos for T {
+    #[inline(always)]
+    fn sin_cos_of(self) -> (T, T) {
+        self.sin_cos()
+    }
+}
+
+impl<const N: usize> SinCos for Lanes<N> {
+    #[inline(always)]
+    fn sin_cos_of(self) -> (Lanes<N>, Lanes<N>) {
+        let (s, c) = trig::sin_cos_lanes(&self.0);
+        (Lanes(s), Lanes(c))
+    }
 }
 
 impl ArmModel for RigidBodyTree {

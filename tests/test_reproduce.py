@@ -140,6 +140,7 @@ import rkarm.cli  # noqa: E402
 from rkarm.reproduce import baccouch2024, muthukrishnan2012, ponalagusamy2009, reproduce  # noqa: E402
 from rkarm.reproduce import senthilkumar2008 as s2008  # noqa: E402
 from rkarm.reproduce.data import PAPER_FILES, load, printed_number  # noqa: E402
+from rkarm.reproduce.report import to_markdown  # noqa: E402
 
 ARM = rkarm.models.LinearArm.paper()
 REPO = Path(__file__).resolve().parent.parent
@@ -530,3 +531,22 @@ def test_the_2008_and_2009_reports_examine_the_reduced_model() -> None:
             a0, a1, _ = (float(x) for x in row[1].split(", "))
             assert a0 > 0 and a1 > 0  # stable, unlike the printed A11 = -0.2140
             assert float(row[-1]) > 10  # the printed model's NRMSE on the same data
+
+
+def test_2012_mean_fallbacks_are_counted_where_a_slope_changes_sign() -> None:
+    """[2012]'s report counts RKCeM's fallbacks instead of asserting one "at the first step" (issue 20): none in
+    the first step (e2(0) = e4(0) = 0 gives zero slopes, where the means are defined), none on [0, 4.5], and the
+    first in the step the bisection names, checked against the runs of one step less and of that step (their
+    counts) and against the sign of e2' from the closed form (it changes sign inside that step)."""
+    h = 0.01
+    assert muthukrishnan2012.mean_fallbacks("RKCeM", h, 1) == 0
+    assert muthukrishnan2012.mean_fallbacks("RKCeM", h, 450) == 0
+    k = muthukrishnan2012.first_fallback_step("RKCeM", h, 500)
+    assert k is not None
+    assert muthukrishnan2012.mean_fallbacks("RKCeM", h, k - 1) == 0 < muthukrishnan2012.mean_fallbacks("RKCeM", h, k)
+    delta = 1e-6  # e2' by a central difference of the closed form
+    d2 = [(ARM.exact(t + delta)[1] - ARM.exact(t - delta)[1]) / (2 * delta) for t in ((k - 1) * h, k * h)]
+    assert d2[0] * d2[1] < 0, d2
+    text = to_markdown(muthukrishnan2012.build())
+    assert "At the first step" not in text
+    assert f"in step {k} (t = {(k - 1) * h:.2f} ... {k * h:.2f})" in text

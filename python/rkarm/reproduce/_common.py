@@ -111,7 +111,7 @@ def run_reduced(m: str | Method, h: float, times: Sequence[float] = TIMES, arm: 
     """The fixed-step solution of the reduced arm at ``times`` (shape (4, len(times)))."""
     arm = arm or LinearArm.paper()
     with warnings.catch_warnings():
-        # the nonlinear means fall back to the arithmetic mean where a pair of slopes is 0 (at t = 0, e2 = e4 = 0)
+        # a nonlinear mean falls back to the arithmetic mean where a pair of slopes has opposite signs (warned)
         warnings.simplefilter("ignore", RuntimeWarning)
         res = solve_ivp(arm.system(), (float(times[0]), float(times[-1])), arm.y0, method=method(m), h=h,
                         t_eval=np.asarray(times))  # fmt: skip

@@ -3,8 +3,12 @@ against the other nonlinear means and RKAM."""
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
+from ..ivp import solve_ivp
+from ..methods import method
 from ..models import LinearArm
 from ._common import (
     closed_form_table,
@@ -38,6 +42,28 @@ def model_quantities_2012(arm: LinearArm) -> dict[str, float]:
     q |= {"q1d": q1d, "q2d": q2d, "q1(0)": q["e1(0)"] + q1d, "q2(0)": q["e3(0)"] + q2d}
     q |= {"q1'(0)": q["e2(0)"], "q2'(0)": q["e4(0)"]}
     return q
+
+
+def mean_fallbacks(m: str, h: float, steps: int, arm: LinearArm | None = None) -> int:
+    """The pairs of slopes where the mean of method ``m`` was undefined (a product < 0, so rkarm took the
+    arithmetic mean) in the first ``steps`` steps of size ``h`` on the reduced arm."""
+    arm = arm or LinearArm.paper()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # the warning is what this counts
+        res = solve_ivp(arm.system(), (0.0, steps * h), arm.y0, method=method(m), h=h)
+    return int(res.extra["mean_fallbacks"])
+
+
+def first_fallback_step(m: str, h: float, steps: int) -> int | None:
+    """The number k (1-based) of the first step with a fallback among the first ``steps``, by bisection on
+    the count of the runs of k steps (the run of k steps is the first k steps of any longer run); None if none."""
+    if mean_fallbacks(m, h, steps) == 0:
+        return None
+    lo, hi = 0, steps  # no fallback in lo steps, one in hi steps
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if mean_fallbacks(m, h, mid) else (mid, hi)
+    return hi
 
 
 def computed_columns(h: float) -> dict[str, np.ndarray]:
@@ -149,9 +175,16 @@ def build() -> Report:
     s.text(
         "The means other than the arithmetic one ('RKAM-mean', which is RK4 itself) are fourth order for scalar "
         "autonomous equations only; on a system like the arm they are second order (docs/nonlinear-means.md), so "
-        "RKCeM is far less accurate than RKAM at the same h, contrary to the 'fourth order' of the paper's title. "
-        "At the first step the rates e2(0) = e4(0) = 0 make "
-        "some pairs of slopes zero, where a nonlinear mean is undefined: rkarm takes the arithmetic mean for those "
-        "pairs (one pair per run; `OdeResult.extra['mean_fallbacks']`)."
+        "RKCeM is far less accurate than RKAM at the same h, contrary to the 'fourth order' of the paper's title."
+    )
+    steps = round(5.0 / h)
+    count, first = mean_fallbacks("RKCeM", h, steps), first_fallback_step("RKCeM", h, steps)
+    where = "" if first is None else f", in step {first} (t = {(first - 1) * h:.2f} ... {first * h:.2f})"
+    s.text(
+        "A nonlinear mean of two slopes is undefined where they have opposite signs; rkarm then takes the "
+        "arithmetic mean for that pair and counts it (`OdeResult.extra['mean_fallbacks']`). The zero rates "
+        "e2(0) = e4(0) = 0 at the start are no such case: a mean of a zero and a nonzero slope is defined "
+        f"(docs/nonlinear-means.md), and the first step has {mean_fallbacks('RKCeM', h, 1)} fallbacks. Counted at "
+        f"h = {h:g} on [0, 5]: {count} pair{'s' if count != 1 else ''}{where}, where e2' changes sign."
     )
     return rep

@@ -550,3 +550,21 @@ def test_2012_mean_fallbacks_are_counted_where_a_slope_changes_sign() -> None:
     text = to_markdown(muthukrishnan2012.build())
     assert "At the first step" not in text
     assert f"in step {k} (t = {(k - 1) * h:.2f} ... {k * h:.2f})" in text
+
+
+def test_2009_reads_joint_2_squared_by_its_own_exact_solution() -> None:
+    """[2009] prints A20, A21, B20 plain in eq. (5); the report justifies squaring them by the paper's own
+    exact solution (6), not by [2008]'s (5.7) (issue 20). Checked here from the printed numbers alone: e3's
+    exponents in (6) are the roots of s^2 + A21^2 s + A20^2 (numpy.roots) to 1e-9 (the printed fast rate is
+    itself misprinted in its last digits, its data entry says), the plain parameters give complex roots, and
+    (6)'s constant is B20^2 / A20^2."""
+    exact = {e["key"]: e["value"] for e in load("2009")["exact"]}
+    plain = {p["name"]: p["value"] for p in load("2009")["parameter"]}
+    a20, a21, b20 = plain["A20"], plain["A21"], plain["B20"]
+    roots = np.sort(np.roots([1.0, a21**2, a20**2]).real)
+    printed = np.sort([exact["e3.fast_rate"], exact["e3.slow_rate"]])
+    assert np.allclose(roots, printed, atol=1e-9), (roots, printed)
+    assert np.iscomplex(np.roots([1.0, a21, a20])).all()
+    assert abs(b20**2 / a20**2 - exact["e3.constant"]) < 1e-8
+    text = to_markdown(ponalagusamy2009.build())
+    assert "exact solution (6)" in text and "eq. 5.7" not in text

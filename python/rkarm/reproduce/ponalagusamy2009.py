@@ -8,12 +8,22 @@ from fractions import Fraction
 import numpy as np
 
 from ..analysis import plot_stability_regions, stability_interval, stability_polynomial
-from ._common import closed_form_table, identification_section, new_figure, parameter_table
+from ._common import READINGS, closed_form_table, identification_section, new_figure, parameter_table
 from .data import load
 from .report import Figure, Report
 from .senthilkumar2008 import TABLE_H, add_tables
 
 METHODS_2009 = (("RKAM", "RK4"), ("RK-Butcher", "RK-Butcher"), ("RK6", "RK6"))
+
+#: The 2009 paper's own evidence for reading joint 2's parameters squared: eq. (5) prints them plain, but its
+#: exact solution (6) has e3's exponents -0.113404416 and -0.016916839, the roots of s^2 + A21^2 s + A20^2
+#: (with A21 and A20 plain the roots are complex), and the constant 4.874215508 = B20^2 / A20^2.
+READINGS_2009 = READINGS | {
+    "A20": "enters squared: the exponents of e3 in the exact solution (6), -0.113404416 and -0.016916839, are the "
+    "roots of s^2 + A21^2 s + A20^2 (with A21, A20 as printed they are complex): 0.0438^2",
+    "A21": "enters squared (the exponents of (6)): 0.3610^2",
+    "B20": "enters squared: (6)'s constant 4.874215508 = B20^2 / A20^2: 0.0967^2",
+}
 
 
 def poly_text(coeffs: list[Fraction]) -> str:
@@ -107,7 +117,7 @@ def build() -> Report:
     )
     s = rep.section("Model, parameters and exact solution")
     s.text("The same reduced arm as the 2008 paper (eq. 5), with the same readings (docs/errata.md).")
-    parameter_table(s, data["parameter"], "eq. (5)")
+    parameter_table(s, data["parameter"], "eq. (5)", why=READINGS_2009)
     closed_form_table(s, data["exact"], "Eq. (6)")
 
     s = rep.section("Tables 1-4 (computed; the transcription holds no printed tables)")

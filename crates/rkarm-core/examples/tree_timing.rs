@@ -42,27 +42,14 @@ fn gravity(t: &RigidBodyTree, q: &[f64], g: &mut [f64], ws: &mut TreeWorkspace<f
     t.gravity(q, g, ws).unwrap();
 }
 
-/// The closed loop's load and ABA, as a pack of 4 lanes calls them.
+/// The closed loop's load and ABA, as a pack of N lanes calls them (N = 1: one state).
 #[inline(never)]
-fn aba_lanes(
+fn aba_loaded<const N: usize>(
     t: &RigidBodyTree,
-    q: &[Lanes<4>],
-    qd: &[Lanes<4>],
-    dd: &mut [Lanes<4>],
-    ws: &mut TreeWorkspace<Lanes<4>>,
-) {
-    t.load(q, ws);
-    t.forward_dynamics_loaded(qd, qd, dd, ws);
-}
-
-/// The same for one state.
-#[inline(never)]
-fn aba_loaded(
-    t: &RigidBodyTree,
-    q: &[Lanes<1>],
-    qd: &[Lanes<1>],
-    dd: &mut [Lanes<1>],
-    ws: &mut TreeWorkspace<Lanes<1>>,
+    q: &[Lanes<N>],
+    qd: &[Lanes<N>],
+    dd: &mut [Lanes<N>],
+    ws: &mut TreeWorkspace<Lanes<N>>,
 ) {
     t.load(q, ws);
     t.forward_dynamics_loaded(qd, qd, dd, ws);
@@ -84,7 +71,7 @@ fn main() {
     let gv = ns_per_call(|| gravity(&tree, black_box(&q), &mut g, &mut ws));
     let lanes = |x: &[f64]| -> Vec<Lanes<4>> { x.iter().map(|&v| Lanes([v, v + 0.01, v - 0.02, v + 0.03])).collect() };
     let (q4, qd4, mut dd4, mut ws4) = (lanes(&q), lanes(&qd), vec![Lanes([0.0; 4]); n], tree.workspace::<Lanes<4>>());
-    let fd4 = ns_per_call(|| aba_lanes(&tree, black_box(&q4), &qd4, &mut dd4, &mut ws4));
+    let fd4 = ns_per_call(|| aba_loaded(&tree, black_box(&q4), &qd4, &mut dd4, &mut ws4));
     let one = |x: &[f64]| -> Vec<Lanes<1>> { x.iter().map(|&v| Lanes([v])).collect() };
     let (q1, qd1, mut dd1, mut ws1) = (one(&q), one(&qd), vec![Lanes([0.0]); n], tree.workspace::<Lanes<1>>());
     let fd1 = ns_per_call(|| aba_loaded(&tree, black_box(&q1), &qd1, &mut dd1, &mut ws1));

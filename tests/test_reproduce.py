@@ -434,6 +434,7 @@ def test_2012_columns_against_mpmath_reference() -> None:
             y, _ = mean_rk4.integrate("centroidal", f, 0.0, t, list(ARM.y0), round(t / 0.01), dps=30)
             ref = np.array([float(y[0]) + 1, float(y[2]) + 1])
             np.testing.assert_allclose(cols["RKCeM"][:, j], ref, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(cols["signed"][:, j], ref - [ex[0] + 1, ex[2] + 1], rtol=0, atol=1e-12)
             np.testing.assert_allclose(cols["error"][:, j], np.abs(ref - [ex[0] + 1, ex[2] + 1]), rtol=0, atol=1e-12)
 
 
@@ -568,3 +569,23 @@ def test_2009_reads_joint_2_squared_by_its_own_exact_solution() -> None:
     assert abs(b20**2 / a20**2 - exact["e3.constant"]) < 1e-8
     text = to_markdown(ponalagusamy2009.build())
     assert "exact solution (6)" in text and "eq. 5.7" not in text
+
+
+def test_2012_errors_keep_their_signs() -> None:
+    """[2012]'s Table 2 prints magnitudes; the report shows rkarm's signed RKCeM - exact beside them and the
+    signed q - ex-q of the paper's Table 1 (issue 20). The printed values are read here with tomllib (not
+    rkarm's loader); rkarm's signed errors are those that test_2012_columns_against_mpmath_reference checks
+    against a 30-digit RKCeM and expm. The report's count of opposite and equal signs must be this one."""
+    data = tomllib.loads((REPO / "python/rkarm/reproduce/data/muthukrishnan2012.toml").read_text())
+    look = {(v["table"], v["t"], v["column"]): v["value"] for v in data["value"]}
+    cols = muthukrishnan2012.computed_columns(0.01)
+    products = [
+        float(cols["signed"][joint, j]) * (look[(1, t, f"q{joint + 1}")] - look[(1, t, f"ex-q{joint + 1}")])
+        for j, t in enumerate(muthukrishnan2012.TIMES_2012)
+        for joint in (0, 1)
+    ]
+    opposite, same = sum(p < 0 for p in products), sum(p > 0 for p in products)
+    assert look[(1, 0.5, "q1")] - look[(1, 0.5, "ex-q1")] < 0 < cols["signed"][0, 1]  # the issue's example
+    text = to_markdown(muthukrishnan2012.build())
+    assert f"opposite signs at {opposite} of the times and the same sign at {same} (" in text
+    assert "| 0.50 | 1.81e-06 | 5.7240E-06 | -5.72e-06 |" in text

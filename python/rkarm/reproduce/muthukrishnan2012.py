@@ -67,13 +67,15 @@ def first_fallback_step(m: str, h: float, steps: int) -> int | None:
 
 
 def computed_columns(h: float) -> dict[str, np.ndarray]:
-    """q1 = e1 + 1 and q2 = e3 + 1 (eq. 3.9): exact (closed form), RKCeM, and |RKCeM - exact| at TIMES_2012."""
+    """q1 = e1 + 1 and q2 = e3 + 1 (eq. 3.9): exact (closed form), RKCeM, RKCeM - exact (signed) and its
+    magnitude at TIMES_2012 (each of shape (2, len(TIMES_2012)))."""
     arm = LinearArm.paper()
     ex = arm.exact(np.asarray(TIMES_2012))
     y = run_reduced("RKCeM", h, TIMES_2012, arm)
     return {
         "exact": np.stack([ex[0] + SET_POINTS[0], ex[2] + SET_POINTS[1]]),
         "RKCeM": np.stack([y[0] + SET_POINTS[0], y[2] + SET_POINTS[1]]),
+        "signed": np.stack([y[0] - ex[0], y[2] - ex[2]]),
         "error": np.abs(np.stack([y[0] - ex[0], y[2] - ex[2]])),
     }
 
@@ -130,16 +132,25 @@ def build() -> Report:
     for name in ("exact q1", "exact q2", "RKCeM q1", "RKCeM q2"):
         head += [name, "printed", "diff"]
     s.table(f"Table 1: solution, h = {h:g}", head, rows)
-    rows = []
+    rows, same, opposite = [], [], 0
     for j, t in enumerate(TIMES_2012):
         row = [f"{t:.2f}"]
         for joint in (0, 1):
-            c = float(cols["error"][joint, j])
-            p = look[(2, t, f"q{joint + 1}")]
-            row += [sci(c), p["printed"], f"{c / p['value']:.3f}" if p["value"] else ""]
+            q = f"q{joint + 1}"
+            c = float(cols["signed"][joint, j])
+            signed_print = look[(1, t, q)]["value"] - look[(1, t, f"ex-{q}")]["value"]
+            row += [sci(c), look[(2, t, q)]["printed"], sci(signed_print)]
+            if c * signed_print > 0:
+                same.append(f"{q} at t = {t:g}")
+            opposite += c * signed_print < 0
         rows.append(row)
-    s.table(
-        f"Table 2: error abs(RKCeM - exact), h = {h:g}", ["t", "q1", "printed", "ratio", "q2", "printed", "ratio"], rows
+    head = ["t", "q1: RKCeM - exact", "printed (Table 2)", "printed q1 - ex-q1 (Table 1)"]
+    head += ["q2: RKCeM - exact", "printed (Table 2)", "printed q2 - ex-q2 (Table 1)"]
+    s.table(f"Table 2: error RKCeM - exact with its sign, h = {h:g}", head, rows)
+    s.text(
+        "The paper's Table 2 prints magnitudes; its Table 1 gives the signs (q - ex-q, to the printed digits). "
+        f"With them, rkarm's error and the paper's have opposite signs at {opposite} of the times and the same "
+        f"sign at {len(same)}" + (f" ({', '.join(same)})" if same else "") + " (both nonzero)."
     )
     exact_diff = max(
         abs(float(cols["exact"][v["joint"] - 1, TIMES_2012.index(v["t"])]) - v["value"])

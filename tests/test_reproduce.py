@@ -589,3 +589,28 @@ def test_2012_errors_keep_their_signs() -> None:
     text = to_markdown(muthukrishnan2012.build())
     assert f"opposite signs at {opposite} of the times and the same sign at {same} (" in text
     assert "| 0.50 | 1.81e-06 | 5.7240E-06 | -5.72e-06 |" in text
+
+
+def test_2008_printed_errors_are_read_in_their_own_rows_convention() -> None:
+    """[2008]'s error columns change sign convention between tables and inside a column (issue 20): each
+    printed error is read by its own row (printed solution - printed exact, or its negative) and compared with
+    its sign. Recounted here from the data file read with tomllib: table 3's RKAM column is num - ex at
+    t = 0.25 and ex - num after; the errors that match neither convention are the ones the report compares in
+    absolute value, and only those."""
+    data = tomllib.loads((REPO / "python/rkarm/reproduce/data/senthilkumar2008.toml").read_text())
+    look = {(v["table"], v["t"], v["method"], v["kind"]): v["value"] for v in data["value"]}
+    neither = 0
+    conventions = {}
+    for (table, t, m, kind), err in look.items():
+        if kind != "error":
+            continue
+        d = look[(table, t, m, "solution")] - look[(table, t, "exact", "solution")]
+        how = "num - ex" if abs(err - d) <= 2e-10 else "ex - num" if abs(err + d) <= 2e-10 else "neither"
+        conventions[(table, t, m)] = how
+        neither += how == "neither"
+    assert [conventions[(3, t, "RK4")] for t in (0.25, 0.5, 0.75, 1.0)] == ["num - ex"] + ["ex - num"] * 3
+    assert 0 < neither < 10
+    text = to_markdown(s2008.build())
+    assert text.count("(of abs)") == neither
+    assert "| 0.25 | 1.56e-10 | -0.0000834654 | num - ex |" in text
+    assert "| -0.0000834654 | num - ex | 8.35e-05 |" in text  # computed - printed, the sign kept

@@ -57,6 +57,22 @@ def _printed_lookup(values: list[dict[str, Any]]) -> dict[tuple[int, float, str,
     return {(v["table"], v["t"], v["method"], v["kind"]): v for v in values}
 
 
+#: How far a printed error may be from its row's printed solution minus printed exact value (or the
+#: negative) and still be read as that: three numbers printed to 10 decimals, each rounded by <= 5e-11.
+CONVENTION_TOL = 2e-10
+
+
+def printed_convention(error: float, solution: float, exact: float) -> str:
+    """How a printed error relates to its row's printed solution and exact value: "num - ex", "ex - num",
+    or "neither" (to :data:`CONVENTION_TOL`; an error of 0 with equal columns reads as "num - ex")."""
+    d = solution - exact
+    if abs(error - d) <= CONVENTION_TOL:
+        return "num - ex"
+    if abs(error + d) <= CONVENTION_TOL:
+        return "ex - num"
+    return "neither"
+
+
 def add_tables(
     sec: Section,
     methods: Sequence[tuple[str, str]],
@@ -65,7 +81,9 @@ def add_tables(
     source: str,
 ) -> dict[str, Any]:
     """Tables 1-4: per state a table of solutions and one of errors; with the printed values and the
-    differences (computed - printed) beside them when ``printed`` is given."""
+    differences (computed - printed) beside them when ``printed`` is given. A printed error is read in the
+    convention of its own row ([`printed_convention`]) and compared with its sign; one that matches neither
+    convention is compared in absolute value and marked."""
     vals = table_values(methods, h)
     look = _printed_lookup(printed or [])
     for k, name in enumerate(STATE_NAMES):
@@ -75,7 +93,7 @@ def add_tables(
             head += ["exact (printed)", "diff"]
         for label, _ in methods:
             head += [f"{label}"] + ([f"{label} (printed)", "diff"] if printed else [])
-            err_head += [f"{label} error"] + ([f"{label} error (printed)", "diff of abs"] if printed else [])
+            err_head += [f"{label} error"] + ([f"{label} error (printed)", "printed as", "diff"] if printed else [])
         rows, err_rows = [], []
         for j, t in enumerate(TIMES):
             ex = float(vals["exact"][k, j])
@@ -91,7 +109,10 @@ def add_tables(
                 if printed:
                     ps, pe = look[(k + 1, t, mname, "solution")], look[(k + 1, t, mname, "error")]
                     row += [ps["printed"], sci(y - ps["value"])]
-                    erow += [pe["printed"], sci(abs(e) - abs(pe["value"]))]
+                    how = printed_convention(pe["value"], ps["value"], p["value"])
+                    read = {"num - ex": pe["value"], "ex - num": -pe["value"]}.get(how)
+                    diff = sci(e - read) if read is not None else f"{sci(abs(e) - abs(pe['value']))} (of abs)"
+                    erow += [pe["printed"], how, diff]
             rows.append(row)
             err_rows.append(erow)
         sec.table(f"Table {k + 1} ({source}): {name}(t), solutions, h = {h:g}", head, rows)
@@ -124,8 +145,11 @@ def build() -> Report:
         "version of the coefficients) and the limiting formula. For the limiting formula rkarm uses **LF7**, its "
         "derived 8-stage (7 f + y'') 7th-order formula of the paper's form (4.1) satisfying (4.2)-(4.22): the "
         "printed coefficients (4.23)-(4.24) have order 0 (below). Errors are numerical - exact; the paper's error "
-        "columns change sign convention between tables (table 1: numerical - exact, table 2: exact - numerical), "
-        "so the error differences compare absolute values. 'diff' = computed - printed."
+        "columns change sign convention between tables and within a column (table 3's RKAM error is numerical - "
+        "exact at t = 0.25 and exact - numerical after it): each printed error is read in the convention its own "
+        "row's printed solution and exact value give ('printed as': num - ex or ex - num, to 2e-10) and compared "
+        "with its sign; one that matches neither (a misprint) is compared in absolute value and marked. "
+        "'diff' = computed - printed."
     )
     vals = add_tables(s, METHODS_2008, TABLE_H, data["value"], "[2008]")
     worst = {lab: float(np.max(np.abs(vals[lab]["error"]))) for lab, _ in METHODS_2008}

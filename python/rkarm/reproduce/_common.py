@@ -107,14 +107,20 @@ def closed_form_table(sec: Section, exact: list[dict[str, Any]], where: str) -> 
     )
 
 
-def run_reduced(m: str | Method, h: float, times: Sequence[float] = TIMES, arm: LinearArm | None = None) -> Array:
-    """The fixed-step solution of the reduced arm at ``times`` (shape (4, len(times)))."""
+def solve_reduced(m: str | Method, h: float, times: Sequence[float], arm: LinearArm | None = None) -> Any:
+    """The fixed-step run of the reduced arm from times[0] to times[-1], recorded at ``times`` (an OdeResult)."""
     arm = arm or LinearArm.paper()
     with warnings.catch_warnings():
-        # a nonlinear mean falls back to the arithmetic mean where a pair of slopes has opposite signs (warned)
+        # a nonlinear mean falls back to the arithmetic mean where a pair of slopes has opposite signs (warned;
+        # the count is in the result's extra["mean_fallbacks"])
         warnings.simplefilter("ignore", RuntimeWarning)
-        res = solve_ivp(arm.system(), (float(times[0]), float(times[-1])), arm.y0, method=method(m), h=h,
-                        t_eval=np.asarray(times))  # fmt: skip
+        return solve_ivp(arm.system(), (float(times[0]), float(times[-1])), arm.y0, method=method(m), h=h,
+                         t_eval=np.asarray(times))  # fmt: skip
+
+
+def run_reduced(m: str | Method, h: float, times: Sequence[float] = TIMES, arm: LinearArm | None = None) -> Array:
+    """The fixed-step solution of the reduced arm at ``times`` (shape (4, len(times)))."""
+    res = solve_reduced(m, h, times, arm)
     if not res.success:
         raise RuntimeError(f"{m}: {res.message}")
     return np.asarray(res.y, dtype=np.float64)

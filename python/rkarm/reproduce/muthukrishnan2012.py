@@ -3,12 +3,8 @@ against the other nonlinear means and RKAM."""
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 
-from ..ivp import solve_ivp
-from ..methods import method
 from ..models import LinearArm
 from ._common import (
     closed_form_table,
@@ -18,6 +14,7 @@ from ._common import (
     parameter_table,
     run_reduced,
     sci,
+    solve_reduced,
 )
 from .data import load
 from .report import Report
@@ -47,11 +44,7 @@ def model_quantities_2012(arm: LinearArm) -> dict[str, float]:
 def mean_fallbacks(m: str, h: float, steps: int, arm: LinearArm | None = None) -> int:
     """The pairs of slopes where the mean of method ``m`` was undefined (a product < 0, so rkarm took the
     arithmetic mean) in the first ``steps`` steps of size ``h`` on the reduced arm."""
-    arm = arm or LinearArm.paper()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # the warning is what this counts
-        res = solve_ivp(arm.system(), (0.0, steps * h), arm.y0, method=method(m), h=h)
-    return int(res.extra["mean_fallbacks"])
+    return int(solve_reduced(m, h, (0.0, steps * h), arm).extra["mean_fallbacks"])
 
 
 def first_fallback_step(m: str, h: float, steps: int) -> int | None:

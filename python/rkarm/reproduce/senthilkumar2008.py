@@ -82,7 +82,7 @@ def add_tables(
 ) -> dict[str, Any]:
     """Tables 1-4: per state a table of solutions and one of errors; with the printed values and the
     differences (computed - printed) beside them when ``printed`` is given. A printed error is read in the
-    convention of its own row ([`printed_convention`]) and compared with its sign; one that matches neither
+    convention of its own row (:func:`printed_convention`) and compared with its sign; one that matches neither
     convention is compared in absolute value and marked."""
     vals = table_values(methods, h)
     look = _printed_lookup(printed or [])

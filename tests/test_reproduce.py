@@ -138,6 +138,7 @@ def test_chromium_harness_sees_an_embedded_image(chromium: str, tmp_path: Path) 
 import rkarm  # noqa: E402
 import rkarm.cli  # noqa: E402
 from rkarm.reproduce import baccouch2024, muthukrishnan2012, ponalagusamy2009, reproduce  # noqa: E402
+from rkarm.reproduce import _stability  # noqa: E402
 from rkarm.reproduce import senthilkumar2008 as s2008  # noqa: E402
 from rkarm.reproduce.data import PAPER_FILES, load, printed_number  # noqa: E402
 from rkarm.reproduce.report import to_markdown  # noqa: E402
@@ -400,7 +401,7 @@ def test_2009_stability_polynomials_exact() -> None:
             assert ours == [Fraction(c) for c in p["coefficients"]], p["label"]
         else:
             assert ours[4] == Fraction(1, 24) != Fraction(p["coefficients"][4])
-            assert ponalagusamy2009.implied_order([Fraction(c) for c in p["coefficients"]]) == 3
+            assert _stability.implied_order([Fraction(c) for c in p["coefficients"]]) == 3
 
 
 @pytest.mark.parametrize("name", ["RK4", "RK-Butcher", "RK6"])
@@ -412,7 +413,7 @@ def test_2009_real_intervals_against_bisection(name: str) -> None:
         m = 0.5 * (a + b)
         a, b = (m, b) if R(m) <= 1 else (a, m)
     assert abs(rkarm.analysis.stability_interval(name)[0] - a) < 1e-9
-    assert abs(ponalagusamy2009.real_interval_of(_poly_from_tableau(name)) - a) < 1e-6
+    assert abs(_stability.real_interval_of(_poly_from_tableau(name)) - a) < 1e-6
 
 
 def test_2012_columns_against_mpmath_reference() -> None:
@@ -456,8 +457,10 @@ def test_2024_printed_mass_matrix_and_energy_check() -> None:
 # -- the reports -----------------------------------------------------------------------------------------------
 
 EXPECTED = {  # paper: (tables, figures)
-    "2008": (2 + 8 + 1 + 1 + 1, 2),  # ... + the identified reduced models (docs/identification.md)
-    "2009": (2 + 8 + 2 + 1, 4),
+    # 2008: parameters, exact solution, the printed RK6s, (3.4)-(3.5), (4.2)-(4.22), tables 1-4 (8), the printed
+    # LF, the claim, the nonlinear arm's terms and equations (2), the identified reduced models
+    "2008": (2 + 1 + 1 + 1 + 8 + 1 + 1 + 2 + 1, 2),
+    "2009": (2 + 1 + 8 + 2 + 1, 4),  # ... the RK-Butcher tableau ...
     "2012": (2 + 3, 2),  # the parameters and the exact solution (3.8), tables 1-2, the means
     "2024": (6 + 1 + 1, 13),
 }
@@ -614,3 +617,116 @@ def test_2008_printed_errors_are_read_in_their_own_rows_convention() -> None:
     assert text.count("(of abs)") == neither
     assert "| 0.25 | 1.56e-10 | -0.0000834654 | num - ex |" in text
     assert "| -0.0000834654 | num - ex | 8.35e-05 |" in text  # computed - printed, the sign kept
+
+
+# -- the 2008 report's sections 2-5 (issue 20) ------------------------------------------------------------------
+
+
+def _paper_arrays(name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A limiting formula's A, b, c from its method file (tomllib), in the 2008 paper's stage numbers 1..8 as
+    object arrays of Fractions (index 0 and the y'' stage 2 stay zero)."""
+    data = _method_file(name)
+    paper = (1, 3, 4, 5, 6, 7, 8)
+    A = np.full((9, 9), Fraction(0), dtype=object)
+    b = np.full(9, Fraction(0), dtype=object)
+    c = np.full(9, Fraction(0), dtype=object)
+    for r, i in enumerate(paper):
+        b[i], c[i] = Fraction(data["b"][r]), Fraction(data["c"][r])
+        for j, x in enumerate(data["A"][r]):
+            A[i, paper[j]] = Fraction(x)
+    return A, b, c
+
+
+def _from(v: np.ndarray, lo: int) -> np.ndarray:
+    """v with entries (or columns) below the paper index lo set to zero: a sum that starts at lo."""
+    out = v.copy()
+    if out.ndim == 1:
+        out[:lo] = Fraction(0)
+    else:
+        out[:, :lo] = Fraction(0)
+    return out
+
+
+def test_2008_printed_conditions_against_matrix_products() -> None:
+    """The transcribed (4.2)-(4.22) (rkarm.reproduce.conditions2008, nested loops over rkarm's Method) against
+    a second algorithm: matrix-vector products over LF7's file read with tomllib, in the paper's numbering.
+    Checked: the literal and read (4.15), (4.21), and (4.13), (4.18) - and every read residual of LF7 is 0,
+    while a perturbed b1 breaks (4.10)."""
+    import dataclasses
+
+    from rkarm.methods import method
+    from rkarm.reproduce.conditions2008 import paper_coefficients, printed_conditions
+
+    A, b, c = _paper_arrays("LF7")
+    one = np.full(9, Fraction(1), dtype=object)
+    c2, c3 = c * c, c * c * c
+    cum_c2 = np.array([sum(c2[4:i], Fraction(0)) for i in range(9)], dtype=object)  # sum_{k=4}^{i-1} c_k^2
+    expected = {
+        "(4.13)": (_from(b, 5) @ _from(A, 4) @ c2 - Fraction(1, 12), None),
+        "(4.15)": (
+            _from(b, 6) @ ((_from(A, 5) * _from(A, 5)) @ one * cum_c2) - Fraction(1, 60),
+            _from(b, 6) @ _from(A, 5) @ _from(A, 4) @ c2 - Fraction(1, 60),
+        ),
+        "(4.18)": (_from(b, 7) @ _from(A, 6) @ _from(A, 5) @ _from(A, 4) @ c2 - Fraction(1, 360), None),
+        "(4.21)": (
+            _from(b, 7) @ _from(A, 6) @ _from(A, 5) @ (c3 * (_from(A, 4) @ one)) - Fraction(1, 840),
+            _from(b, 7) @ _from(A, 6) @ _from(A, 5) @ _from(A, 4) @ c3 - Fraction(1, 840),
+        ),
+    }
+    p = paper_coefficients(method("LF7"))
+    conds = {cond.where: cond for cond in printed_conditions()}
+    assert len(conds) == 21
+    for where, (literal, read) in expected.items():
+        assert conds[where].literal(p) == literal, where
+        if read is not None:
+            assert conds[where].reading is not None and conds[where].reading(p) == read, where
+    assert expected["(4.15)"][0] != 0 and expected["(4.21)"][0] != 0  # the prints cannot be read literally
+    for cond in conds.values():
+        assert (cond.reading or cond.literal)(p) == 0, cond.where
+    bad = dataclasses.replace(p, b={**p.b, 1: p.b[1] + Fraction(1, 100)})
+    assert conds["(4.10)"].literal(bad) == Fraction(1, 100)
+
+
+def test_2008_stability_update_and_polynomials() -> None:
+    """(3.3) as printed, 1 + z P(z)/2160, is not (3.4); P(z)/2160 is, and equals RK6's polynomial computed
+    here from its tableau (b . A^(k-1) 1); (3.5) is RK-Butcher's. The bracket parses from its quote."""
+    data = load("2008")
+    upd = data["stability_update"][0]
+    bracket = [Fraction(x) for x in upd["bracket"]]
+    inner = upd["quote"].split("}{2160}", 1)[1].strip("()")
+    terms = re.findall(r"([+-]?)\s*(\d*)(z(?:\^(\d+))?)?", inner.replace(" ", ""))
+    parsed = {
+        int(k or (1 if z else 0)): Fraction(int(n or 1) * (-1 if sgn == "-" else 1)) for sgn, n, z, k in terms if n or z
+    }
+    assert [parsed[k] for k in range(len(parsed))] == bracket
+    for p in data["polynomial"]:
+        assert _parse_poly(p["quote"]) == [Fraction(x) for x in p["coefficients"]], p["label"]
+        assert _poly_from_tableau(p["method"]) == [Fraction(x) for x in p["coefficients"]], p["label"]
+    quotient = [x / 2160 for x in bracket]
+    assert quotient == _poly_from_tableau("RK6")
+    text = to_markdown(s2008.build())
+    assert "agrees with e^z only to order 1 and contradicts the paper's own (3.4)" in text
+    assert "that is rkarm's computed polynomial of RK6, exactly" in text
+    # section 2: each printed RK6 with its order and the finder's single correction
+    assert "| `rk6-a72-36-13.toml` | the table with the text's a72 only | a72 = 36/13 (22/13) | 1 |" in text
+    assert "a53 = 35/48 (printed -35/48)" in text
+    # section 4: the literal (4.21) misses by 19423/7087500 = 2.7e-3
+    assert "2.74e-03 (= 19423/7087500)" in text
+
+
+def test_2008_nonlinear_arm_section() -> None:
+    """The printed terms' verdicts follow the closed forms of docs/errata.md: the printed D11 lacks M2 d2^2
+    (5 at the papers' values), D211, D1, D2 have the opposite sign; the read equations reproduce the chain to
+    round-off and the printed ones miss by O(1)."""
+    text = to_markdown(s2008.build())
+    i = text.index("## The nonlinear 2-link arm")
+    section = text[i : text.index("## ", i + 3)]
+    assert "| D11 | 5.00e+00 | differs by a constant, -5 |" in section
+    for name in ("D211", "D1", "D2"):
+        assert re.search(rf"\| {name} \| [^|]+ \| opposite sign \|", section), name
+    for name in ("D12", "D22", "D112", "D122"):
+        assert re.search(rf"\| {name} \| [^|]+ \| agrees \|", section), name
+    residuals = dict(re.findall(r"\| (\(5\.[25]\)[^|]+) \| ([^|]+) \|", section))
+    assert len(residuals) == 6
+    for eq, r in residuals.items():
+        assert (float(r) < 1e-12) == ("as printed" not in eq), eq

@@ -8,9 +8,11 @@ from fractions import Fraction
 import numpy as np
 
 from ..analysis import plot_stability_regions, stability_interval, stability_polynomial
+from ..methods import method
 from ._common import READINGS, closed_form_table, identification_section, new_figure, parameter_table
+from ._stability import poly_eval, polynomial_table, real_interval_of
 from .data import load
-from .report import Figure, Report
+from .report import Figure, Report, Section
 from .senthilkumar2008 import TABLE_H, add_tables
 
 METHODS_2009 = (("RKAM", "RK4"), ("RK-Butcher", "RK-Butcher"), ("RK6", "RK6"))
@@ -24,43 +26,6 @@ READINGS_2009 = READINGS | {
     "A21": "enters squared (the exponents of (6)): 0.3610^2",
     "B20": "enters squared: (6)'s constant 4.874215508 = B20^2 / A20^2: 0.0967^2",
 }
-
-
-def poly_text(coeffs: list[Fraction]) -> str:
-    terms = []
-    for k, c in enumerate(coeffs):
-        if c == 0:
-            continue
-        z = "" if k == 0 else ("z" if k == 1 else f"z^{k}")
-        mag = abs(c)
-        if mag.denominator == 1:
-            term = (str(mag) if mag != 1 or not z else "") + ("·" if mag != 1 and z else "") + z
-        else:
-            term = (
-                ("" if mag.numerator == 1 and z else f"{mag.numerator}" + ("·" if z else ""))
-                + z
-                + f"/{mag.denominator}"
-            )
-        terms.append(("- " if c < 0 else "+ ") + term)
-    s = " ".join(terms)
-    return s[2:] if s.startswith("+ ") else s
-
-
-def poly_eval(coeffs: list[Fraction], z: complex | float) -> complex:
-    return complex(sum(complex(float(c)) * z**k for k, c in enumerate(coeffs)))
-
-
-def implied_order(coeffs: list[Fraction]) -> int:
-    """The largest p with R(z) = e^z + O(z^(p+1)) for these coefficients: the order a method can have at most."""
-    p = -1
-    fact = Fraction(1)
-    for k, c in enumerate(coeffs):
-        if k > 0:
-            fact *= k
-        if c != Fraction(1) / fact:
-            break
-        p = k
-    return p
 
 
 def polynomial_region_figure(coeffs: list[Fraction], label: str, title: str, lo: float = -5.0) -> Figure:
@@ -94,16 +59,34 @@ def regions_figure(methods: list[str], title: str) -> Figure:
     return fig
 
 
-def real_interval_of(coeffs: list[Fraction]) -> float:
-    """The first x < 0 with |P(x)| > 1 (scan at 1e-4, then bisection): independent of rkarm's exact routine."""
-    x = -1e-6
-    while abs(poly_eval(coeffs, x)) <= 1.0 and x > -20:
-        x -= 1e-4
-    a, b = x + 1e-4, x
-    for _ in range(60):
-        m = 0.5 * (a + b)
-        a, b = (m, b) if abs(poly_eval(coeffs, m)) <= 1.0 else (a, m)
-    return 0.5 * (a + b)
+#: A second 6-stage fifth-order method, to show that the z^6 coefficient tells the members apart.
+OTHER_SIXTH_STAGE = "CashKarp"
+
+
+def butcher_tableau_section(s: Section) -> None:
+    """Which RK-Butcher rkarm uses, and the evidence: the z^6 coefficient b.A^5.e of a 6-stage fifth-order
+    method differs between members of the family, and only the shipped one gives the printed (13)'s 1/640."""
+    m = method("RK-Butcher")
+    other = method(OTHER_SIXTH_STAGE)
+    s.text(
+        "None of the four papers prints the coefficients of its RK-Butcher (the 2008 and 2009 papers name it "
+        "'RK-Butcher' or 'RK-fifth order'). rkarm uses Butcher's 6-stage fifth-order method "
+        f"(`methods/butcher5.toml`; source: {m.source}). The evidence for this member of the family: the "
+        "coefficient of z^6 in the stability polynomial of a 6-stage method is b.A^5.e, which differs between "
+        f"fifth-order members (computed: {stability_polynomial(m)[6]} for this one, "
+        f"{stability_polynomial(other)[6]} for {other.name}), and the 2009 paper's (13) and the 2008 paper's "
+        "(3.5) print 1/640."
+    )
+    rows = [
+        [str(ci), *(str(x) for x in row[:i]), *([""] * (m.stages - i))]
+        for i, (ci, row) in enumerate(zip(m.c, m.A, strict=True))
+    ]
+    rows.append(["b", *(str(x) for x in m.b)])
+    s.table(
+        f"RK-Butcher as rkarm uses it (computed order {m.order})",
+        ["c", *(f"a_i{j + 1}" for j in range(m.stages))],
+        rows,
+    )
 
 
 def build() -> Report:
@@ -128,38 +111,10 @@ def build() -> Report:
     )
     add_tables(s, METHODS_2009, TABLE_H, None, "[2009]")
 
+    butcher_tableau_section(rep.section("The RK-Butcher tableau (printed in none of the papers)"))
+
     s = rep.section("Stability polynomials (eqs. 12-15)")
-    rows = []
-    for p in data["polynomial"]:
-        printed = [Fraction(c) for c in p["coefficients"]]
-        computed = stability_polynomial(p["method"])
-        n = len(printed)
-        same = computed[:n] == printed and (p.get("truncated", False) or len(computed) == n)
-        first_diff = next((k for k in range(n) if k >= len(computed) or computed[k] != printed[k]), None)
-        verdict = (
-            "agrees (exact)"
-            if same
-            else f"differs from z^{first_diff}: printed {printed[first_diff]}, computed {computed[first_diff]}"
-            if first_diff is not None
-            else "differs"
-        )
-        if p["label"] == "Q2":
-            p_max = implied_order(printed)
-            verdict += f"; R = e^z + O(z^{p_max + 1}) only, so no method of order > {p_max} has it"
-        rows.append(
-            [
-                f"{p['label']} {p['where']}",
-                p["method"],
-                poly_text(printed) + (" + O(z^6)" if p.get("truncated") else ""),
-                poly_text(computed),
-                verdict,
-            ]
-        )
-    s.table(
-        "Printed against computed (rkarm.analysis.stability_polynomial, exact fractions)",
-        ["printed", "method", "printed R(z)", "computed R(z)", "verdict"],
-        rows,
-    )
+    polynomial_table(s, data["polynomial"])
 
     s = rep.section("Real-axis stability intervals")
     rows = []

@@ -4,12 +4,14 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from fractions import Fraction
 from typing import Any
 
 import numpy as np
 
-from ..methods import Method, printed
-from ..models import LinearArm
+from ..analysis import find_erratum, stability_interval, stability_polynomial
+from ..methods import Method, method, printed
+from ..models import LinearArm, TwoLinkArm
 from ._common import (
     STATE_NAMES,
     TIMES,
@@ -22,6 +24,8 @@ from ._common import (
     run_reduced,
     sci,
 )
+from ._stability import implied_order, poly_text, polynomial_table
+from .conditions2008 import paper_coefficients, printed_conditions
 from .data import load
 from .report import Report, Section
 
@@ -34,6 +38,14 @@ PRINTED_LF = "lf7-senthilkumar2008-printed.toml"
 CONVERGENCE_H = tuple(2.0 / 2**k for k in range(6))
 #: The end of the convergence runs (t = 1, the tables' end, is reached with round-off errors already at h = 1/8).
 CONVERGENCE_T = 10.0
+
+
+#: The 2008 paper's RK6 as printed, shipped in methods/printed/: (file, where it is printed).
+PRINTED_RK6 = (
+    ("rk6-senthilkumar2008-text.toml", "the formula text, eq. (2.2)"),
+    ("rk6-a72-36-13.toml", "the table with the text's a72 only"),
+    ("rk6-senthilkumar2008-table.toml", "the table of section 2"),
+)
 
 
 def printed_lf_method() -> Method:
@@ -120,6 +132,187 @@ def add_tables(
     return vals
 
 
+def _differences(m: Method, ref: Method) -> list[str]:
+    """The coefficients in which ``m`` differs from ``ref`` (paper numbering: a_ij, b_j, c_i from 1)."""
+    out = [f"c{i + 1} = {x} ({y})" for i, (x, y) in enumerate(zip(m.c, ref.c, strict=True)) if x != y]
+    for i, (row, ref_row) in enumerate(zip(m.A, ref.A, strict=True)):
+        out += [f"a{i + 1}{j + 1} = {x} ({y})" for j, (x, y) in enumerate(zip(row, ref_row, strict=True)) if x != y]
+    out += [f"b{j + 1} = {x} ({y})" for j, (x, y) in enumerate(zip(m.b, ref.b, strict=True)) if x != y]
+    return out
+
+
+def rk6_section(s: Section) -> None:
+    """The RK6 of section 2 as printed (formula text and table), each with its computed order and what the
+    erratum finder (rkarm.analysis.find_erratum) restores."""
+    ref = method("RK6")
+    s.text(
+        "Section 2 prints RK-sixth order twice, as a formula (2.2) and as a table, and they disagree. Each printed "
+        "version is shipped as a method file (`methods/printed/`) and examined here: the coefficients in which it "
+        "differs from rkarm's RK6 (the 2009 paper's table, `methods/rk6.toml`, its value in brackets), its "
+        "computed order (exact order conditions), the rows whose sum is not c_i, and the single coefficient "
+        "change that the erratum finder (`rkarm.analysis.find_erratum`, exact) finds to restore order 6. "
+        f"rkarm's RK6 itself has computed order {ref.order}."
+    )
+    rows = []
+    for file_name, where in PRINTED_RK6:
+        m = printed(file_name)
+        e = find_erratum(m)
+        fix = "; ".join(f"{c.coefficient} = {c.corrected} (printed {c.printed})" for c in e.corrections)
+        rows.append(
+            [
+                f"`{file_name}`",
+                where,
+                ", ".join(_differences(m, ref)),
+                str(m.order),
+                "; ".join(e.row_sum_defects) or "all equal c_i",
+                fix or "no single change restores order 6 (several coefficients are misprinted)",
+            ]
+        )
+    s.table(
+        "The printed RK6 versions (computed when the report is built)",
+        ["method file", "printed in", "differs from RK6 in (RK6's value)", "order", "row sums", "erratum finder"],
+        rows,
+    )
+
+
+def stability_section(s: Section, data: dict[str, Any]) -> None:
+    """Section 3: the update (3.3) read literally against the polynomials (3.4), (3.5) and rkarm's."""
+    upd = data["stability_update"][0]
+    bracket = [Fraction(c) for c in upd["bracket"]]
+    divisor = Fraction(upd["divisor"])
+    literal = [Fraction(1), *(c / divisor for c in bracket)]  # (y_n + z y_n P(z)/2160) / y_n
+    as_quotient = [c / divisor for c in bracket]  # y_n P(z)/2160
+    computed = stability_polynomial(upd["method"])
+    s.text(
+        f"The paper derives the stability polynomial of RK6 from the stages (3.1) and prints the update {upd['where']} "
+        f"as y_(n+1) = y_n + (h lambda y_n / {divisor}) P(z) with P(z) = {poly_text(bracket)}. Read as printed, "
+        f"y_(n+1)/y_n = 1 + z P(z)/{divisor} = {poly_text(literal)}, which agrees with e^z only to order "
+        f"{implied_order(literal)} and contradicts the paper's own (3.4). What (3.4) follows from is "
+        f"y_(n+1) = y_n P(z)/{divisor} = y_n ({poly_text(as_quotient)}), with neither the 'y_n +' nor the "
+        "'h lambda' of the print"
+        + (" - and that is rkarm's computed polynomial of RK6, exactly." if as_quotient == computed else ".")
+    )
+    polynomial_table(s, data["polynomial"])
+    ends = {name: stability_interval(name)[0] for name in ("RK6", "RK-Butcher")}
+    s.text(
+        "The paper prints no stability interval in section 3; computed (the real root of R(x)^2 = 1): "
+        + ", ".join(f"{name} ({lo:.10f}, 0)" for name, lo in ends.items())
+        + ". The 2009 report draws the regions."
+    )
+
+
+def conditions_section(s: Section) -> None:
+    """(4.2)-(4.22) evaluated on LF7 exactly, as printed and as read."""
+    m = method("LF7")
+    p = paper_coefficients(m)
+    s.text(
+        "The paper's simplifying assumptions (4.2)-(4.4) and conditions (4.5)-(4.22) for its 8-stage limiting "
+        "formula (4.1), transcribed with their printed index ranges (`rkarm.reproduce.conditions2008`; stage 2 "
+        "is y'') and evaluated exactly (fractions) on rkarm's LF7. Residual = left side - right side; where an "
+        "equation cannot be read as printed, rkarm's reading is evaluated beside the literal one. LF7 has "
+        f"computed order {m.order} from the B-series order conditions (docs/limiting-formulas.md), so every "
+        "read condition must vanish."
+    )
+    rows = []
+    for c in printed_conditions():
+        lit = c.literal(p)
+        read = None if c.reading is None else c.reading(p)
+        rows.append(
+            [
+                c.where,
+                c.printed,
+                _exact_or_sci(lit),
+                "" if read is None else _exact_or_sci(read),
+                c.note,
+            ]
+        )
+    s.table(
+        "The printed conditions on LF7 (exact residuals)",
+        ["eq.", "as printed", "residual as printed", "residual as read", "reading"],
+        rows,
+    )
+
+
+def _exact_or_sci(x: Fraction) -> str:
+    return (
+        "0"
+        if x == 0
+        else f"{sci(float(x))} (= {x.numerator}/{x.denominator})"
+        if x.denominator < 10**12
+        else sci(float(x))
+    )
+
+
+#: The configurations at which the nonlinear arm's printed terms are compared with the computed ones.
+ARM_SAMPLES = 200
+
+
+def nonlinear_arm_section(s: Section) -> None:
+    """(5.2)-(5.5): the printed terms and equations against the chain's dynamics (TwoLinkArm), at the papers'
+    M1 = 2, M2 = 5, d1 = d2 = 1, at random states."""
+    arm = TwoLinkArm()
+    rng = np.random.default_rng(2008)
+    q = rng.uniform(-np.pi, np.pi, (ARM_SAMPLES, 2))
+    dq, ddq = rng.uniform(-2, 2, (ARM_SAMPLES, 2)), rng.uniform(-2, 2, (ARM_SAMPLES, 2))
+    got, pr = arm.terms(q), arm.printed_terms(q)
+    s.text(
+        "The papers' 2-link arm (M1 = 2, M2 = 5, d1 = d2 = 1, angles from the upward vertical: a double inverted "
+        "pendulum), computed from rkarm's chain (`rkarm.TwoLinkArm`: D = J^T M J, velocity and gravity terms "
+        "from the chain's inverse dynamics), against the printed (5.2)-(5.5) (`rkarm.models.printed_terms`), at "
+        f"{ARM_SAMPLES} random states (q uniform in [-pi, pi], q' and q'' in [-2, 2]). 'max diff' = "
+        "max |printed - computed|; docs/errata.md gives each correction's derivation."
+    )
+    rows = []
+    for name in ("D11", "D12", "D22", "D112", "D122", "D211", "D1", "D2"):
+        a, b = getattr(pr, name), getattr(got, name)
+        diff = float(np.max(np.abs(a - b)))
+        neg = float(np.max(np.abs(a + b)))
+        gap = a - b
+        verdict = (
+            "agrees"
+            if diff < 1e-12
+            else "opposite sign"
+            if neg < 1e-10
+            else f"differs by a constant, {float(np.mean(gap)):.6g}"
+            if float(np.ptp(gap)) < 1e-12
+            else "differs"
+        )
+        rows.append([name, sci(diff), verdict])
+    s.table("The printed terms against the computed ones", ["term", "max diff", "verdict"], rows)
+    T = arm.inverse_dynamics(q, dq, ddq)
+    t = got
+    as_printed = t.D11 * ddq[:, 0] + t.D12 * ddq[:, 1] + t.D122 * ddq[:, 1] ** 2 + t.D112 * dq[:, 0] * dq[:, 1] + t.D1
+    read = t.D11 * ddq[:, 0] + t.D12 * ddq[:, 1] + t.D122 * dq[:, 1] ** 2 + t.D112 * dq[:, 0] * dq[:, 1] + t.D1
+    acc = arm.forward_dynamics(q, dq, T)
+    x2, x4 = dq[:, 0], dq[:, 1]
+    d = t.D11 * t.D22 - t.D12**2
+    p1 = t.D122 * x2**2 + t.D112 * x2 * x4 + t.D1 + T[:, 0]
+    p2 = t.D211 * x4**2 + t.D2 + T[:, 1]
+    r1 = T[:, 0] - (t.D122 * x4**2 + t.D112 * x2 * x4 + t.D1)
+    r2 = T[:, 1] - (t.D211 * x2**2 + t.D2)
+    rows = [
+        ["(5.2) with D122 (q2'')^2, as printed", sci(float(np.max(np.abs(as_printed - T[:, 0]))))],
+        ["(5.2) with D122 (q2')^2", sci(float(np.max(np.abs(read - T[:, 0]))))],
+        ["(5.5) x2' as printed", sci(float(np.max(np.abs((t.D22 * p1 - t.D12 * p2) / d - acc[:, 0]))))],
+        ["(5.5) x4' as printed (-D12/d twice)", sci(float(np.max(np.abs((-t.D12 * p1 - t.D12 * p2) / d - acc[:, 1]))))],
+        [
+            "(5.5) read: x2' = (D22 r1 - D12 r2)/d",
+            sci(float(np.max(np.abs((t.D22 * r1 - t.D12 * r2) / d - acc[:, 0])))),
+        ],
+        [
+            "(5.5) read: x4' = (-D12 r1 + D11 r2)/d",
+            sci(float(np.max(np.abs((-t.D12 * r1 + t.D11 * r2) / d - acc[:, 1])))),
+        ],
+    ]
+    s.text(
+        "The equations, with the computed terms, against the chain: (5.2) against its inverse dynamics (joint 1's "
+        "torque), (5.5) against its forward dynamics (accelerations). In the read (5.5), r1 = T1 - (D122 X4^2 + "
+        "D112 X2 X4 + D1) and r2 = T2 - (D211 X2^2 + D2): the velocity terms swap their X2, X4 and enter with "
+        "the opposite sign, and x4' has D11/d where the print repeats -D12/d."
+    )
+    s.table("The printed equations against the chain (max |residual|)", ["equation", "max residual"], rows)
+
+
 def build() -> Report:
     data = load("2008")
     rep = Report(
@@ -137,6 +330,9 @@ def build() -> Report:
     )
     parameter_table(s, data["parameter"], "eq. (5.7)")
     closed_form_table(s, data["exact"], "Eqs. (5.9)-(5.10)")
+    rk6_section(rep.section("RK-sixth order as printed (section 2)"))
+    stability_section(rep.section("Stability (section 3, eqs. 3.3-3.5)"), data)
+    conditions_section(rep.section("The order conditions of the limiting formula (4.2)-(4.22)"))
 
     s = rep.section("Tables 1-4")
     s.text(
@@ -203,6 +399,7 @@ def build() -> Report:
         f"Error at t = {CONVERGENCE_T:g} against the number of evaluations (the paper's stage count)",
     )
     s.text(verdict(errs, CONVERGENCE_H, CONVERGENCE_T))
+    nonlinear_arm_section(rep.section("The nonlinear 2-link arm (5.2)-(5.5)"))
     identification_section(rep.section("The reduced model, examined by identification (section 5.2)"))
     return rep
 

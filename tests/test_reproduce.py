@@ -137,8 +137,13 @@ def test_chromium_harness_sees_an_embedded_image(chromium: str, tmp_path: Path) 
 
 import rkarm  # noqa: E402
 import rkarm.cli  # noqa: E402
-from rkarm.reproduce import baccouch2024, muthukrishnan2012, ponalagusamy2009, reproduce  # noqa: E402
-from rkarm.reproduce import _stability  # noqa: E402
+from rkarm.reproduce import (  # noqa: E402
+    _stability,
+    baccouch2024,
+    muthukrishnan2012,
+    ponalagusamy2009,
+    reproduce,
+)
 from rkarm.reproduce import senthilkumar2008 as s2008  # noqa: E402
 from rkarm.reproduce.data import PAPER_FILES, load, printed_number  # noqa: E402
 from rkarm.reproduce.report import to_markdown  # noqa: E402
@@ -461,7 +466,7 @@ EXPECTED = {  # paper: (tables, figures)
     # LF, the claim, the nonlinear arm's terms and equations (2), the identified reduced models
     "2008": (2 + 1 + 1 + 1 + 8 + 1 + 1 + 2 + 1, 2),
     "2009": (2 + 1 + 8 + 2 + 1, 4),  # ... the RK-Butcher tableau ...
-    "2012": (2 + 3, 2),  # the parameters and the exact solution (3.8), tables 1-2, the means
+    "2012": (2 + 3, 4),  # the parameters and the exact solution (3.8), tables 1-2, the means; figures 1-2 + 2
     "2024": (6 + 1 + 1, 13),
 }
 
@@ -730,3 +735,29 @@ def test_2008_nonlinear_arm_section() -> None:
     assert len(residuals) == 6
     for eq, r in residuals.items():
         assert (float(r) < 1e-12) == ("as printed" not in eq), eq
+
+
+def test_2012_figures_1_2_redrawn() -> None:
+    """Figures 1-2 (issue 20): the exact curves are the matrix exponential's solution (scipy expm), the RKCeM
+    curves at the tabulated times are Table 1's computed columns (a second run, recorded only there), the
+    error curves are |RKCeM - exact| of the same lines, and the markers are the printed values (tomllib)."""
+    data = tomllib.loads((REPO / "python/rkarm/reproduce/data/muthukrishnan2012.toml").read_text())
+    look = {(v["table"], v["t"], v["column"]): v["value"] for v in data["value"]}
+    h = float(data["paper"]["h"])
+    f1, f2 = muthukrishnan2012.solution_figures(h, data["value"])
+    cols = muthukrishnan2012.computed_columns(h)
+    for k, (ax1, ax2) in enumerate(zip(f1.axes, f2.axes, strict=True)):
+        (t, exact), (_, rkcem) = (line.get_xydata().T for line in ax1.lines[:2])
+        offset = 1.0 if k in (0, 2) else 0.0
+        for tt in (0.0, 1.3, 5.0):
+            j = int(np.argmin(np.abs(t - tt)))
+            assert abs(exact[j] - offset - _expm_exact(t[j])[k]) < 1e-13
+        err = ax2.lines[0].get_ydata()
+        np.testing.assert_allclose(err, np.maximum(np.abs(rkcem - exact)[1:], 1e-18), rtol=0, atol=2e-15)
+        if k in (0, 2):
+            joint = k // 2
+            at = [int(np.argmin(np.abs(t - tt))) for tt in muthukrishnan2012.TIMES_2012]
+            np.testing.assert_allclose(rkcem[at], cols["RKCeM"][joint], rtol=0, atol=1e-12)
+            q = f"q{joint + 1}"
+            assert list(ax1.lines[2].get_ydata()) == [look[(1, tt, q)] for tt in muthukrishnan2012.TIMES_2012]
+            assert list(ax2.lines[1].get_ydata()) == [look[(2, tt, q)] for tt in muthukrishnan2012.TIMES_2012[1:]]

@@ -3,6 +3,8 @@ against the other nonlinear means and RKAM."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ..models import LinearArm
@@ -10,6 +12,7 @@ from ._common import (
     closed_form_table,
     convergence_figures,
     model_quantities,
+    new_figure,
     observed_order,
     parameter_table,
     run_reduced,
@@ -17,7 +20,7 @@ from ._common import (
     solve_reduced,
 )
 from .data import load
-from .report import Report
+from .report import Figure, Report
 
 MEANS = ("RKAM-mean", "RKCeM", "RKCoM", "RKGM", "RKHeM", "RKHM", "RKRMS")
 TIMES_2012 = tuple(0.5 * k for k in range(11))
@@ -71,6 +74,42 @@ def computed_columns(h: float) -> dict[str, np.ndarray]:
         "signed": np.stack([y[0] - ex[0], y[2] - ex[2]]),
         "error": np.abs(np.stack([y[0] - ex[0], y[2] - ex[2]])),
     }
+
+
+#: The states of Figures 1-2 (eq. 3.9): (label, index into e = (e1, e2, e3, e4), set point added).
+FIGURE_STATES = (("q1", 0, SET_POINTS[0]), ("q1'", 1, 0.0), ("q2", 2, SET_POINTS[1]), ("q2'", 3, 0.0))
+
+
+def solution_figures(h: float, printed: list[dict[str, Any]]) -> tuple[Figure, Figure]:
+    """Figures 1-2 of the paper, redrawn: the exact (closed form) and RKCeM solutions of q1, q1', q2, q2' on
+    [0, 5] at every step of size ``h``, and |RKCeM - exact|; the printed Table 1 solutions and Table 2 errors
+    (q1, q2 at t = 0, 0.5, ..., 5) as markers."""
+    arm = LinearArm.paper()
+    t = np.linspace(0.0, TIMES_2012[-1], round(TIMES_2012[-1] / h) + 1)
+    ex, y = arm.exact(t), run_reduced("RKCeM", h, tuple(t), arm)
+    look = {(v["table"], v["t"], v["column"]): v["value"] for v in printed}
+    f1, f2 = new_figure(9.0, 6.0), new_figure(9.0, 6.0)
+    for fig, kind in ((f1, "solution"), (f2, "error")):
+        axes = fig.subplots(2, 2, sharex=True).ravel()
+        for ax, (label, k, offset) in zip(axes, FIGURE_STATES, strict=True):
+            if kind == "solution":
+                ax.plot(t, ex[k] + offset, color="0.2", lw=2.2, label="exact")
+                ax.plot(t, y[k] + offset, color="#d62728", lw=1.0, ls="--", label="RKCeM")
+                if "'" not in label:
+                    ax.plot(TIMES_2012, [look[(1, tt, label)] for tt in TIMES_2012], "o", mfc="none", color="#1f77b4",
+                            label="printed (Table 1)")  # fmt: skip
+            else:
+                err = np.abs(y[k] - ex[k])
+                ax.semilogy(t[1:], np.maximum(err[1:], 1e-18), color="#d62728", lw=1.0, label="|RKCeM - exact|")
+                if "'" not in label:
+                    ax.semilogy(TIMES_2012[1:], [look[(2, tt, label)] for tt in TIMES_2012[1:]], "o", mfc="none",
+                                color="#1f77b4", label="printed (Table 2)")  # fmt: skip
+            ax.set_title(label)
+            ax.grid(alpha=0.3)
+        for ax in axes[2:]:
+            ax.set_xlabel("t")
+        axes[0].legend(fontsize="small")
+    return f1, f2
 
 
 def build() -> Report:
@@ -158,6 +197,17 @@ def build() -> Report:
         "the same magnitude (that of a second-order method at h = 0.01), not the same digits; the paper's "
         "coefficients are not printed, so the factor cannot be traced."
     )
+
+    s = rep.section("Figures 1-2: the solutions and the errors against t")
+    f1, f2 = solution_figures(h, data["value"])
+    s.text(
+        f"The paper's Figures 1 and 2 show 'the exact and discrete solutions and the absolute error between them' "
+        f"for q1, q1', q2, q2'; the transcription holds only their captions, so they are redrawn from rkarm's runs "
+        f"(RKCeM at h = {h:g}, every step; exact = the closed form), with the printed Table 1-2 values of q1 and "
+        "q2 as markers. The paper prints no values of q1', q2'."
+    )
+    s.figure("fig1_solutions", f1, f"Figure 1 (redrawn): exact and RKCeM solutions, h = {h:g}")
+    s.figure("fig2_errors", f2, f"Figure 2 (redrawn): |RKCeM - exact| against t, h = {h:g}, printed Table 2 as markers")
 
     s = rep.section("RKCeM against the other means and RKAM")
     rows = []

@@ -467,7 +467,7 @@ EXPECTED = {  # paper: (tables, figures)
     "2008": (2 + 1 + 1 + 1 + 8 + 1 + 1 + 2 + 1, 2),
     "2009": (2 + 1 + 8 + 2 + 1, 4),  # ... the RK-Butcher tableau ...
     "2012": (2 + 3, 4),  # the parameters and the exact solution (3.8), tables 1-2, the means; figures 1-2 + 2
-    "2024": (6 + 1 + 1, 13),
+    "2024": (6 + 1 + 1, 1 + 13),  # figure 1 (the schematic), then the examples' and the energy check
 }
 
 
@@ -761,3 +761,58 @@ def test_2012_figures_1_2_redrawn() -> None:
             q = f"q{joint + 1}"
             assert list(ax1.lines[2].get_ydata()) == [look[(1, tt, q)] for tt in muthukrishnan2012.TIMES_2012]
             assert list(ax2.lines[1].get_ydata()) == [look[(2, tt, q)] for tt in muthukrishnan2012.TIMES_2012[1:]]
+
+
+def _pi_value(text: str) -> float:
+    """ "3pi/2" -> 3 pi / 2, "0" -> 0."""
+    if "pi" not in text:
+        return float(text)
+    num, _, den = text.partition("/")
+    k = num.replace("pi", "") or "1"
+    return float(k) * np.pi / float(den or 1)
+
+
+def test_2024_printed_initial_conditions_and_gains_beside_the_scenarios() -> None:
+    """Each example's printed gains, parsed here from their verbatim sentence (a K chain "K_{P_1} = K_{P_2} =
+    30" gives 30 to each), are the data file's and the shipped scenario's (read with tomllib); the data
+    file's reading of theta(0) is the scenario's; the report shows both and flags no difference."""
+    data = tomllib.loads((REPO / "python/rkarm/reproduce/data/baccouch2024.toml").read_text())
+    for g in data["gains"]:
+        parsed: dict[str, dict[int, float]] = {"P": {}, "D": {}, "I": {}}
+        for chain, value in re.findall(r"((?:K_\{[PDI]_\d\}\s*=\s*)+)(\d+)", g["quote"]):
+            for kind, joint in re.findall(r"K_\{([PDI])_(\d)\}", chain):
+                parsed[kind][int(joint)] = float(value)
+        sc = tomllib.loads((REPO / f"python/rkarm/scenarios/baccouch2024-{g['example']}.toml").read_text())
+        for kind, key in (("P", "kp"), ("D", "kd"), ("I", "ki")):
+            got = [parsed[kind][j] for j in sorted(parsed[kind])]
+            assert sorted(parsed[kind]) == list(range(1, len(got) + 1)), g["example"]
+            assert got == [float(x) for x in g[key]] == [float(x) for x in sc["controller"][key]], (g["example"], key)
+    for e in data["initial"]:
+        sc = tomllib.loads((REPO / f"python/rkarm/scenarios/baccouch2024-{e['example']}.toml").read_text())
+        np.testing.assert_allclose([_pi_value(x) for x in e["theta"]], sc["initial"]["theta"], rtol=0, atol=1e-15)
+        assert [float(x) for x in e["dtheta"]] == sc["initial"]["dtheta"]
+        assert [float(x) for x in e["integral"]] == sc["initial"]["integral"]
+        assert e["quote"].count("\n") == len(e["theta"]) - 1  # one printed row per joint
+    text = to_markdown(baccouch2024.build())
+    assert "DIFFERS" not in text
+    assert text.count("| θ(0) |") == 6 and text.count("| K_I |") == 6
+    assert "| pi/2, 0, pi/2 | the reading: pi/2, 0, pi/2; the other reading the text allows: pi/2, 0, 0 |" in text
+    assert "| K_I | 20, 20, 10, 10, 5 | 20, 20, 10, 10, 5 | same |" in text
+
+
+def test_2024_figure_1_schematic() -> None:
+    """Figure 1 (issue 20): the drawn arm passes through the masses' positions (2.1), x_i = sum l_j cos theta_j,
+    y_i = sum l_j sin theta_j, computed here from the scenario file (tomllib) at theta(0) and at the target."""
+    from rkarm.scenarios import load_scenario
+
+    ex = baccouch2024.SCHEMATIC_EXAMPLE
+    sc = tomllib.loads((REPO / f"python/rkarm/scenarios/baccouch2024-{ex}.toml").read_text())
+    lengths = np.asarray(sc["arm"]["lengths"])
+    fig = baccouch2024.schematic_figure(load_scenario(f"baccouch2024-{ex}"))
+    drawn = fig.axes[0].lines
+    for line, theta in zip(drawn[0:4:2], (sc["initial"]["theta"], sc["target"]["theta"]), strict=True):
+        x = np.concatenate([[0.0], np.cumsum(lengths * np.cos(theta))])
+        y = np.concatenate([[0.0], np.cumsum(lengths * np.sin(theta))])
+        np.testing.assert_allclose(line.get_xydata(), np.column_stack([x, y]), rtol=0, atol=1e-14)
+    labels = {t.get_text() for t in fig.axes[0].texts}
+    assert {"m1", "m2", "m3", "ℓ1", "ℓ2", "ℓ3", "θ1", "θ2 = 0", "θ3", "g"} <= labels

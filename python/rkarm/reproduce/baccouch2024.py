@@ -4,6 +4,7 @@ metrics, and the free-arm energy check that rules out the printed inertia matrix
 from __future__ import annotations
 
 import warnings
+from fractions import Fraction
 from typing import Any
 
 import numpy as np
@@ -15,7 +16,7 @@ from ..scenarios import Scenario, load_scenario
 from ..simulation import simulate
 from ._common import new_figure, sci
 from .data import load
-from .report import Report
+from .report import Figure, Report
 
 EXAMPLES = ("6.1", "6.2", "6.3", "6.4", "6.5", "6.6")
 ENERGY_T = 3.0
@@ -86,8 +87,93 @@ def energy_check(chain: PlanarChain, theta0: np.ndarray, t_end: float = ENERGY_T
     }
 
 
-def _gains(v: object) -> str:
-    return "-" if v is None else str(np.atleast_1d(np.asarray(v, dtype=np.float64)).tolist())
+def pi_multiple(x: float) -> str:
+    """``x`` as a multiple of pi ("pi/2", "3pi/2", "0") where it is one to 1e-12 (denominators up to 12), else
+    the number."""
+    f = Fraction(x / np.pi).limit_denominator(12)
+    if abs(float(f) * np.pi - x) > 1e-12:
+        return f"{x:.6g}"
+    if f == 0:
+        return "0"
+    num = "pi" if abs(f.numerator) == 1 else f"{abs(f.numerator)}pi"
+    return ("-" if f < 0 else "") + num + ("" if f.denominator == 1 else f"/{f.denominator}")
+
+
+def initial_rows(sc: Scenario, initial: dict[str, Any], gains: dict[str, Any]) -> list[list[str]]:
+    """The printed initial conditions and gains of an example (data file) beside the scenario's values."""
+    used_theta = [pi_multiple(float(x)) for x in sc.theta0]
+    alt = initial.get("alternative")
+    rows = [
+        [
+            "θ(0)",
+            initial["value_column"],
+            ", ".join(used_theta),
+            ("the reading: " + ", ".join(initial["theta"]) + ("" if used_theta == initial["theta"] else " (DIFFERS)"))
+            + (f"; the other reading the text allows: {', '.join(alt)}" if alt else ""),
+        ]
+    ]
+    for name, key, start in (("θ'(0)", "dtheta", sc.dtheta0), ("x(0)", "integral", sc.integral0)):
+        printed = initial[key]
+        used = np.zeros(sc.n) if start is None else np.asarray(start, dtype=np.float64)
+        same = [float(v) for v in printed] == used.tolist()
+        rows.append([name, ", ".join(printed), ", ".join(f"{v:g}" for v in used), "same" if same else "DIFFERS"])
+    if initial.get("note"):
+        rows[1][3] += f" ({initial['note']})"
+    used_gains = sc.controller.gains
+    for name, key in (("K_P", "kp"), ("K_D", "kd"), ("K_I", "ki")):
+        used = np.broadcast_to(np.asarray(used_gains[key], dtype=np.float64), (sc.n,)).tolist()
+        same = [float(v) for v in gains[key]] == used
+        rows.append([name, ", ".join(f"{v:g}" for v in gains[key]), ", ".join(f"{v:g}" for v in used),
+                     "same" if same else "DIFFERS"])  # fmt: skip
+    return rows
+
+
+#: The arm of the schematic (Figure 1): example 6.3's, drawn at its initial and its target position.
+SCHEMATIC_EXAMPLE = "6.3"
+
+
+def schematic_figure(sc: Scenario) -> Figure:
+    """Figure 1 of the paper, redrawn: the planar n-link arm of the model, point masses m_i at the link ends,
+    link lengths l_i, absolute angles theta_i from the x-axis (arcs at the target position), gravity -g y; the
+    initial position grey, the target position black. Positions from ``PlanarChain.positions`` (eq. 2.1)."""
+    chain = _chain(sc)
+    fig = new_figure(6.4, 5.2)
+    ax = fig.subplots()
+    target = np.asarray(sc.controller.target, dtype=np.float64)
+    for theta, color, label in ((np.asarray(sc.theta0), "0.65", "initial θ(0)"), (target, "k", "target θ_f")):
+        pts = np.vstack([np.zeros(2), chain.positions(theta)])
+        ax.plot(pts[:, 0], pts[:, 1], "-", color=color, lw=2.5, label=label)
+        ax.plot(pts[1:, 0], pts[1:, 1], "o", color=color, ms=9)
+    pts = np.vstack([np.zeros(2), chain.positions(target)])
+    reach = float(np.sum(chain.lengths))
+    for i in range(chain.n):
+        (x0, y0), (x1, y1) = pts[i], pts[i + 1]
+        r = 0.28 * chain.lengths[i]
+        ax.plot([x0, x0 + 1.4 * r], [y0, y0], ":", color="0.4", lw=0.8)
+        if abs(target[i]) > 1e-9:
+            arc = np.linspace(0.0, target[i], 40)
+            ax.plot(x0 + r * np.cos(arc), y0 + r * np.sin(arc), color="#1f77b4", lw=1.0)
+            mid = 0.5 * target[i]
+            at, label = (x0 + 1.3 * r * np.cos(mid), y0 + 1.3 * r * np.sin(mid)), f"θ{i + 1}"
+        else:
+            at, label = (x0 + 0.9 * r, y0 - 0.05 * reach), f"θ{i + 1} = 0"
+        ax.annotate(label, at, color="#1f77b4", fontsize="small", ha="center", va="center")
+        nx, ny = -(y1 - y0), x1 - x0  # the normal of the link, for the length label
+        norm = np.hypot(nx, ny) or 1.0
+        ax.annotate(f"ℓ{i + 1}", ((x0 + x1) / 2 + 0.06 * reach * nx / norm, (y0 + y1) / 2 + 0.06 * reach * ny / norm),
+                    fontsize="small", ha="center", va="center")  # fmt: skip
+        ax.annotate(f"m{i + 1}", (x1, y1), xytext=(8, 6), textcoords="offset points", fontsize="small")
+    ax.plot([0.0], [0.0], "s", color="k", ms=10)
+    ax.annotate("g", xy=(0.9 * reach, 0.0), xytext=(0.9 * reach, 0.25 * reach), color="#d62728", ha="center",
+                arrowprops={"arrowstyle": "-|>", "color": "#d62728"})  # fmt: skip
+    ax.axhline(0.0, color="0.8", lw=0.6)
+    ax.axvline(0.0, color="0.8", lw=0.6)
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_aspect("equal")
+    ax.set_title(f"The n-link arm (n = {chain.n}, example {SCHEMATIC_EXAMPLE}'s arm)")
+    ax.legend(loc="upper left", fontsize="small")
+    return fig
 
 
 def energy_theta0(n: int) -> np.ndarray:
@@ -102,9 +188,23 @@ def build() -> Report:
         "Baccouch & Sun 2024: PID controller for an n-link revolute robot manipulator",
         f"{data['paper']['citation']}. Reproduced by `rkarm reproduce 2024`. Printed values: "
         "`python/rkarm/reproduce/data/baccouch2024.toml`; the examples are the shipped scenarios "
-        "`baccouch2024-6.k` (readings of the garbled initial conditions: docs/baccouch2024-examples.md). The "
+        "`baccouch2024-6.k`; each example's table puts the printed initial conditions and gains (the data file "
+        "keeps the printed blocks verbatim) beside the scenario's values (the readings of the garbled initial "
+        "conditions are argued in docs/baccouch2024-examples.md). The "
         "model uses the Lagrangian's inertia matrix (max form), not the printed min form (last section).",
     )
+    s = rep.section("Figure 1: the model")
+    sc = load_scenario(f"baccouch2024-{SCHEMATIC_EXAMPLE}")
+    assert isinstance(sc, Scenario)
+    s.text(
+        "The paper's Figure 1 (not in the transcription) shows the n-link arm moving 'from an initial position to a "
+        "target position on a plane'. Redrawn from the model of section 2: n weightless links of lengths l_i from "
+        "a base at the origin, a point mass m_i at the outer end of link i at x_i = sum_{j<=i} l_j cos theta_j, "
+        "y_i = sum_{j<=i} l_j sin theta_j (2.1), every angle theta_i measured from the x-axis (absolute, not "
+        "relative to the previous link), gravity -g y. Drawn for example "
+        f"{SCHEMATIC_EXAMPLE}'s arm at its initial and target positions."
+    )
+    s.figure("fig1_schematic", schematic_figure(sc), "Figure 1 (redrawn): the planar n-link arm of the model")
     metrics_rows: list[list[str]] = []
     for ex in EXAMPLES:
         sc = load_scenario(f"baccouch2024-{ex}")
@@ -121,12 +221,12 @@ def build() -> Report:
                 rows.append([f"{letter}{i + 1}", printed, f"{arr[i]:g}", note])
         tgt = next(t for t in data["target"] if t["example"] == ex)
         rows.append(["target", tgt["printed"], ", ".join(f"{x:.6g}" for x in sc.controller.target), ""])
+        initial = next(e for e in data["initial"] if e["example"] == ex)
+        rows += initial_rows(sc, initial, next(g for g in data["gains"] if g["example"] == ex))
         s.table(f"Example {ex}: printed parameters and the scenario's", ["quantity", "printed", "used", "note"], rows)
-        gains = sc.controller.gains
         s.text(
             f"RK4, h = {sc.h}, t in [0, 30]; {tr.nsteps} steps; "
-            f"max abs(e(30)) = {sci(float(np.abs(tr.error[-1]).max()))} rad. "
-            f"Gains: K_P = {_gains(gains['kp'])}, K_D = {_gains(gains['kd'])}, K_I = {_gains(gains.get('ki'))}."
+            f"max abs(e(30)) = {sci(float(np.abs(tr.error[-1]).max()))} rad."
         )
         s.text(f"Metrics (rkarm `Trajectory.metrics_table()`):\n\n{tr.metrics_table()}")
         for i, r in enumerate(tr.metrics()):

@@ -462,11 +462,12 @@ def test_2024_printed_mass_matrix_and_energy_check() -> None:
 # -- the reports -----------------------------------------------------------------------------------------------
 
 EXPECTED = {  # paper: (tables, figures)
-    # 2008: parameters, exact solution, the printed RK6s, (3.4)-(3.5), (4.2)-(4.22), tables 1-4 (8), the printed
-    # LF, the claim, the nonlinear arm's terms and equations (2), the identified reduced models
-    "2008": (2 + 1 + 1 + 1 + 8 + 1 + 1 + 2 + 1, 2),
+    # 2008: parameters, exact solution, the printed RK6s, (3.4)-(3.5), (4.2)-(4.22), tables 1-4 (8), the search
+    # and the fits (2), the printed LF, the claim, the nonlinear arm's terms and equations (2), the identified
+    # reduced models
+    "2008": (2 + 1 + 1 + 1 + 8 + 2 + 1 + 1 + 2 + 1, 2),
     "2009": (2 + 1 + 8 + 2 + 1, 4),  # ... the RK-Butcher tableau ...
-    "2012": (2 + 3, 4),  # the parameters and the exact solution (3.8), tables 1-2, the means; figures 1-2 + 2
+    "2012": (2 + 2 + 1 + 1, 4),  # parameters, exact solution (3.8), tables 1-2, the search, the means; figs 1-2 + 2
     "2024": (6 + 1 + 1, 1 + 13),  # figure 1 (the schematic), then the examples' and the energy check
 }
 
@@ -816,3 +817,50 @@ def test_2024_figure_1_schematic() -> None:
         np.testing.assert_allclose(line.get_xydata(), np.column_stack([x, y]), rtol=0, atol=1e-14)
     labels = {t.get_text() for t in fig.axes[0].texts}
     assert {"m1", "m2", "m3", "ℓ1", "ℓ2", "ℓ3", "θ1", "θ2 = 0", "θ3", "g"} <= labels
+
+
+# -- the search for what produced the unreproduced columns (issue 20) -------------------------------------------
+
+
+def test_search_finds_a_candidate_that_made_a_column() -> None:
+    """The search is able to explain: a column made by RK4 at h = 0.125 on the paper's model (the hand-written
+    stepper over the method file, rounded to the 2008 tables' 10 decimals) is explained by that candidate."""
+    from rkarm.reproduce import search
+
+    times = s2008.TIMES
+    made = [_rk_tableau(ARM.y0, 0.125, round(t / 0.125), "RK4")[0] if t else ARM.y0[0] for t in times]
+    result = search.search({"made": (0, [round(v, 10) for v in made])}, times, s2008.SEARCH_H, keep=50)[0]
+    assert result.explained and result.best[0].residual < 1e-9
+    assert any(c.method == "RK4" and c.h == 0.125 and c.residual < 1e-9 for c in result.best)
+
+
+def test_fit_joint_recovers_known_parameters() -> None:
+    """fit_joint (scipy least squares on the matrix exponential) recovers a joint's (A0, A1, B0) from e and e'
+    columns made by rkarm's closed form (LinearArm.exact) of an arm with other parameters."""
+    from rkarm.reproduce.search import fit_joint
+
+    arm = rkarm.models.LinearArm(0.3, 0.2, 0.05, ARM.A20, ARM.A21, ARM.B20)
+    ex = arm.exact(np.asarray(s2008.TIMES))
+    fit = fit_joint(s2008.TIMES, [round(v, 10) for v in ex[0]], [round(v, 10) for v in ex[1]])
+    assert fit["residual"] < 1e-9
+    np.testing.assert_allclose(fit["params"], (0.3, 0.2, 0.05), rtol=1e-6)
+
+
+def test_2008_and_2012_searches_in_the_reports() -> None:
+    """No candidate explains a printed column of either paper; one best residual is recomputed by hand: the
+    2008 table 4 (x4) RKAM column against explicit Euler at h = 0.25 on the paper's model."""
+    d = tomllib.loads((REPO / "python/rkarm/reproduce/data/senthilkumar2008.toml").read_text())
+    printed_x4 = [
+        v["value"] for v in d["value"] if v["table"] == 4 and v["method"] == "RK4" and v["kind"] == "solution"
+    ]
+    y, euler = ARM.y0.copy(), []
+    for _ in range(4):
+        y = y + 0.25 * (ARM.A @ y + ARM.b)
+        euler.append(y[3])
+    residual = max(abs(a - b) for a, b in zip(euler, printed_x4[1:], strict=True))
+    text = to_markdown(s2008.build())
+    row = next(line for line in text.splitlines() if line.startswith("| table 4 (x4), RKAM |"))
+    assert f"Euler, h = 0.25, rkarm's model: {residual:.2e}" in row and row.endswith("| no |")
+    assert text.count("| no |") == 16 and "No candidate explains any column" in text
+    text = to_markdown(muthukrishnan2012.build())
+    assert text.count("| no |") == 2 and "No candidate explains any column" in text

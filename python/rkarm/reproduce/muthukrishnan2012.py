@@ -20,7 +20,8 @@ from ._common import (
     solve_reduced,
 )
 from .data import load
-from .report import Figure, Report
+from .report import Figure, Report, Section
+from .search import search, search_table
 
 MEANS = ("RKAM-mean", "RKCeM", "RKCoM", "RKGM", "RKHeM", "RKHM", "RKRMS")
 TIMES_2012 = tuple(0.5 * k for k in range(11))
@@ -112,6 +113,28 @@ def solution_figures(h: float, printed: list[dict[str, Any]]) -> tuple[Figure, F
     return f1, f2
 
 
+#: The steps the search tries for the 2012 tables (each reaches t = 0.5, 1, ..., 5).
+SEARCH_H = (0.5, 0.25, 0.1, 0.05, 0.02, 0.01, 0.005)
+
+
+def printed_columns(values: list[dict[str, Any]]) -> dict[str, tuple[int, list[float]]]:
+    """The printed RKCeM columns q1, q2 of Table 1 for :func:`rkarm.reproduce.search.search` (offset 1: q = e + 1):
+    label -> (state index, the printed values at TIMES_2012)."""
+    look = {(v["table"], v["t"], v["column"]): v["value"] for v in values}
+    return {f"Table 1, RKCeM {q}": (k, [look[(1, t, q)] for t in TIMES_2012]) for q, k in (("q1", 0), ("q2", 2))}
+
+
+def search_section(s: Section, values: list[dict[str, Any]]) -> None:
+    """What could have produced the printed q1, q2 columns of RKCeM (rkarm.reproduce.search)."""
+    columns = printed_columns(values)
+    s.text(
+        "The printed RKCeM columns have the magnitude of rkarm's RKCeM errors but not their digits. Which method, "
+        "step and reading of the model does reproduce them? (`rkarm.reproduce.search`; `python "
+        "docs/scripts/search_printed_columns.py` prints the full ranking; q = e + 1.)"
+    )
+    search_table(s, search(columns, TIMES_2012, SEARCH_H, offset=1.0), SEARCH_H, "9 decimals")
+
+
 def build() -> Report:
     data = load("2012")
     h = float(data["paper"]["h"])
@@ -197,6 +220,8 @@ def build() -> Report:
         "the same magnitude (that of a second-order method at h = 0.01), not the same digits; the paper's "
         "coefficients are not printed, so the factor cannot be traced."
     )
+
+    search_section(rep.section("What could have produced the printed RKCeM columns"), data["value"])
 
     s = rep.section("Figures 1-2: the solutions and the errors against t")
     f1, f2 = solution_figures(h, data["value"])

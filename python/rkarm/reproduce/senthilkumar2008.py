@@ -28,6 +28,7 @@ from ._stability import implied_order, poly_text, polynomial_table
 from .conditions2008 import paper_coefficients, printed_conditions
 from .data import load
 from .report import Report, Section
+from .search import fit_joint, search, search_table
 
 #: The step of the tables (the paper gives none; h = 0.25 is the tables' own spacing: one step per row).
 TABLE_H = 0.25
@@ -313,6 +314,64 @@ def nonlinear_arm_section(s: Section) -> None:
     s.table("The printed equations against the chain (max |residual|)", ["equation", "max residual"], rows)
 
 
+#: The steps the search tries for the 2008 tables (each reaches t = 0.25, 0.5, 0.75, 1).
+SEARCH_H = (0.25, 0.125, 0.0625, 0.05, 0.025, 0.01, 0.005)
+
+
+def printed_columns(values: list[dict[str, Any]]) -> dict[str, tuple[int, list[float]]]:
+    """The printed numerical columns of tables 1-4 for :func:`rkarm.reproduce.search.search`: label -> (state
+    index, the printed solution at TIMES)."""
+    look = {(v["table"], v["t"], v["method"], v["kind"]): v["value"] for v in values}
+    return {
+        f"table {tb} ({STATE_NAMES[tb - 1]}), {lab}": (tb - 1, [look[(tb, t, name, "solution")] for t in TIMES])
+        for tb in (1, 2, 3, 4)
+        for lab, name in METHODS_2008
+    }
+
+
+def search_section(s: Section, values: list[dict[str, Any]]) -> None:
+    """What could have produced the printed numerical columns (rkarm.reproduce.search)."""
+    look = {(v["table"], v["t"], v["method"], v["kind"]): v["value"] for v in values}
+    columns = printed_columns(values)
+    s.text(
+        "For each printed numerical column, the search (`rkarm.reproduce.search`; "
+        "`python docs/scripts/search_printed_columns.py` prints the full ranking) asks which method, step and "
+        "reading of the model reproduces it."
+    )
+    search_table(s, search(columns, TIMES, SEARCH_H), SEARCH_H, "10 decimals")
+    rows = []
+    joint_best, single_best = np.inf, (np.inf, "")
+    for lab, name in METHODS_2008:
+        row = [lab]
+        for te, tr in ((1, 2), (3, 4)):
+            e = [look[(te, t, name, "solution")] for t in TIMES]
+            r = [look[(tr, t, name, "solution")] for t in TIMES]
+            both, alone = fit_joint(TIMES, e, r), [fit_joint(TIMES, e, None), fit_joint(TIMES, None, r)]
+            row.append(f"{both['residual']:.2e} at (" + ", ".join(f"{x:.4g}" for x in both["params"]) + ")")
+            row.append(", ".join(f"{a['residual']:.1e}" for a in alone))
+            joint_best = min(joint_best, both["residual"])
+            for a, tb in zip(alone, (te, tr), strict=True):
+                if a["residual"] < single_best[0]:
+                    single_best = (a["residual"], f"table {tb}, {lab}")
+        rows.append(row)
+    s.text(
+        "A second question: is a printed column an exact solution of the model with some other parameters? For "
+        "each joint, the (A0, A1, B0) of e'' = B0 - A1 e' - A0 e (e(0) = -1, e'(0) = 0) fitted by least squares "
+        "(scipy, 7 starting points) to the printed e and e' of that joint together (8 values), and to each column "
+        "alone (4 values for 3 parameters: a weak test, which a single column may pass by chance)."
+    )
+    s.table(
+        "Best fits of the joint's parameters to the printed numerical columns (max residual)",
+        ["method column", "joint 1: e1 and x2", "e1 alone, x2 alone", "joint 2: e3 and x4", "e3 alone, x4 alone"],
+        rows,
+    )
+    s.text(
+        f"No parameters make a joint's two printed columns an exact solution: the best joint fit misses by "
+        f"{joint_best:.2e}. A single column alone comes as close as {single_best[0]:.1e} ({single_best[1]}), "
+        "but with parameters that do not fit its joint's other column; e and e' of one joint come from one set."
+    )
+
+
 def build() -> Report:
     data = load("2008")
     rep = Report(
@@ -360,6 +419,8 @@ def build() -> Report:
         "coefficients); the printed numerical columns do not follow from the model with this (or any usual) step: "
         "their errors are 1e-5 to 1e-2, where a 4th- to 7th-order method at h = 0.25 errs by 1e-7 to 1e-14."
     )
+
+    search_section(rep.section("What could have produced the printed numerical columns"), data["value"])
 
     s = rep.section("The printed limiting formula (4.23)-(4.24)")
     pm = printed_lf_method()

@@ -30,7 +30,6 @@ What is tested, and against what:
 
 from __future__ import annotations
 
-import os
 import re
 import shutil
 import subprocess
@@ -71,30 +70,7 @@ def _find_chromium() -> str | None:
 @pytest.fixture(scope="session")
 def chromium() -> str:
     """The path of a headless-capable Chromium, installed with apt-get when missing."""
-    exe = _find_chromium()
-    if exe:
-        return exe
-    apt = shutil.which("apt-get")
-    if apt is None or os.geteuid() != 0:
-        pytest.fail(
-            "chromium not found and cannot be installed here (needs apt-get as root): "
-            "install Debian's `chromium` package (apt-get install -y chromium) to run the HTML tests"
-        )
-    t0 = time.perf_counter()
-    env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
-    proc = subprocess.run([apt, "install", "-y", "--no-install-recommends", "chromium"], capture_output=True,
-                          text=True, env=env)  # fmt: skip
-    if proc.returncode != 0:
-        # the package lists may be stale: refresh once and retry
-        subprocess.run([apt, "update"], capture_output=True, text=True, env=env)
-        proc = subprocess.run([apt, "install", "-y", "--no-install-recommends", "chromium"], capture_output=True,
-                              text=True, env=env)  # fmt: skip
-    elapsed = time.perf_counter() - t0
-    exe = _find_chromium()
-    if proc.returncode != 0 or exe is None:
-        pytest.fail(f"apt-get install chromium failed (rc {proc.returncode}):\n{proc.stderr[-2000:]}")
-    print(f"\n[test_reproduce] installed chromium with apt-get in {elapsed:.1f} s")
-    return exe
+    return debian_tool("chromium", _find_chromium, "the HTML tests")
 
 
 def _screenshot(chromium: str, html: Path, png: Path) -> subprocess.CompletedProcess[str]:
@@ -137,6 +113,7 @@ def test_chromium_harness_sees_an_embedded_image(chromium: str, tmp_path: Path) 
 
 import rkarm  # noqa: E402
 import rkarm.cli  # noqa: E402
+from conftest import debian_tool  # noqa: E402
 from rkarm.reproduce import (  # noqa: E402
     _stability,
     baccouch2024,

@@ -670,18 +670,25 @@ def test_2008_printed_conditions_against_matrix_products() -> None:
     assert conds["(4.10)"].literal(bad) == Fraction(1, 100)
 
 
+def _bracket(quote: str) -> list[Fraction]:
+    """The integer coefficients of the bracket P(z) after "\\frac{h\\lambda y_n}{2160}" in a printed update."""
+    inner = re.sub(r"\\quad \(\d+\)", "", quote.split("}{2160}", 1)[1])
+    inner = re.sub(r"[^0-9z^+-]", "", inner).replace("++", "+")
+    terms = re.findall(r"([+-]?)(\d*)(z(?:\^(\d+))?)?", inner)
+    parsed = {
+        int(k or (1 if z else 0)): Fraction(int(n or 1) * (-1 if sgn == "-" else 1)) for sgn, n, z, k in terms if n or z
+    }
+    return [parsed[k] for k in range(len(parsed))]
+
+
 def test_2008_stability_update_and_polynomials() -> None:
     """(3.3) as printed, 1 + z P(z)/2160, is not (3.4); P(z)/2160 is, and equals RK6's polynomial computed
     here from its tableau (b . A^(k-1) 1); (3.5) is RK-Butcher's. The bracket parses from its quote."""
     data = load("2008")
     upd = data["stability_update"][0]
     bracket = [Fraction(x) for x in upd["bracket"]]
-    inner = upd["quote"].split("}{2160}", 1)[1].strip("()")
-    terms = re.findall(r"([+-]?)\s*(\d*)(z(?:\^(\d+))?)?", inner.replace(" ", ""))
-    parsed = {
-        int(k or (1 if z else 0)): Fraction(int(n or 1) * (-1 if sgn == "-" else 1)) for sgn, n, z, k in terms if n or z
-    }
-    assert [parsed[k] for k in range(len(parsed))] == bracket
+    assert _bracket(upd["quote"]) == bracket
+    assert _bracket(load("2009")["stability_update"][0]["quote"]) == bracket  # the 2009 paper's (11)
     for p in data["polynomial"]:
         assert _parse_poly(p["quote"]) == [Fraction(x) for x in p["coefficients"]], p["label"]
         assert _poly_from_tableau(p["method"]) == [Fraction(x) for x in p["coefficients"]], p["label"]
@@ -690,6 +697,8 @@ def test_2008_stability_update_and_polynomials() -> None:
     text = to_markdown(s2008.build())
     assert "agrees with e^z only to order 1 and contradicts the paper's own (3.4)" in text
     assert "that is rkarm's computed polynomial of RK6, exactly" in text
+    text2009 = to_markdown(ponalagusamy2009.build())
+    assert "prints the update eq. (11)" in text2009 and "contradicts the paper's own (12)" in text2009
     # section 2: each printed RK6 with its order and the finder's single correction
     assert "| `rk6-a72-36-13.toml` | the table with the text's a72 only | a72 = 36/13 (22/13) | 1 |" in text
     assert "a53 = 35/48 (printed -35/48)" in text

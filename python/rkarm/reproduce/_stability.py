@@ -94,3 +94,26 @@ def polynomial_table(s: Section, polynomials: list[dict[str, Any]]) -> None:
         ["printed", "method", "printed R(z)", "computed R(z)", "verdict"],
         rows,
     )
+
+
+def update_paragraph(upd: dict[str, Any], polynomial_where: str) -> str:
+    """The printed update y_(n+1) = y_n + (h lambda y_n / divisor) P(z) (a data file's ``stability_update``)
+    read as printed against the polynomial the paper prints next (``polynomial_where``) and rkarm's."""
+    bracket = [Fraction(c) for c in upd["bracket"]]
+    divisor = Fraction(upd["divisor"])
+    literal = [Fraction(1), *(c / divisor for c in bracket)]  # (y_n + z y_n P(z)/2160) / y_n
+    as_quotient = [c / divisor for c in bracket]  # y_n P(z)/2160
+    computed = stability_polynomial(upd["method"])
+    return (
+        f"The paper derives the stability polynomial of {upd['method']} from its stages and prints the update "
+        f"{upd['where']} as y_(n+1) = y_n + (h lambda y_n / {divisor}) P(z) with P(z) = {poly_text(bracket)}. "
+        f"Read as printed, y_(n+1)/y_n = 1 + z P(z)/{divisor} = {poly_text(literal)}, which agrees with e^z only "
+        f"to order {implied_order(literal)} and contradicts the paper's own {polynomial_where}. What "
+        f"{polynomial_where} follows from is y_(n+1) = y_n P(z)/{divisor} = y_n ({poly_text(as_quotient)}), with "
+        "neither the 'y_n +' nor the 'h lambda' of the print"
+        + (
+            f" - and that is rkarm's computed polynomial of {upd['method']}, exactly."
+            if as_quotient == computed
+            else "."
+        )
+    )

@@ -10,7 +10,7 @@ import numpy as np
 from ..analysis import plot_stability_regions, stability_interval, stability_polynomial
 from ..methods import method
 from ._common import READINGS, closed_form_table, identification_section, new_figure, parameter_table
-from ._stability import poly_eval, polynomial_table, real_interval_of
+from ._stability import poly_eval, polynomial_table, real_interval_of, update_paragraph
 from .data import load
 from .report import Figure, Report, Section
 from .senthilkumar2008 import TABLE_H, add_tables
@@ -113,7 +113,8 @@ def build() -> Report:
 
     butcher_tableau_section(rep.section("The RK-Butcher tableau (printed in none of the papers)"))
 
-    s = rep.section("Stability polynomials (eqs. 12-15)")
+    s = rep.section("Stability polynomials (eqs. 11-15)")
+    s.text(update_paragraph(data["stability_update"][0], "(12)"))
     polynomial_table(s, data["polynomial"])
 
     s = rep.section("Real-axis stability intervals")

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis import find_erratum, stability_interval, stability_polynomial
+from ..analysis import find_erratum, stability_interval
 from ..methods import Method, method, printed
 from ..models import LinearArm, TwoLinkArm
 from ._common import (
@@ -24,7 +24,7 @@ from ._common import (
     run_reduced,
     sci,
 )
-from ._stability import implied_order, poly_text, polynomial_table
+from ._stability import polynomial_table, update_paragraph
 from .conditions2008 import paper_coefficients, printed_conditions
 from .data import load
 from .report import Report, Section
@@ -178,21 +178,7 @@ def rk6_section(s: Section) -> None:
 
 def stability_section(s: Section, data: dict[str, Any]) -> None:
     """Section 3: the update (3.3) read literally against the polynomials (3.4), (3.5) and rkarm's."""
-    upd = data["stability_update"][0]
-    bracket = [Fraction(c) for c in upd["bracket"]]
-    divisor = Fraction(upd["divisor"])
-    literal = [Fraction(1), *(c / divisor for c in bracket)]  # (y_n + z y_n P(z)/2160) / y_n
-    as_quotient = [c / divisor for c in bracket]  # y_n P(z)/2160
-    computed = stability_polynomial(upd["method"])
-    s.text(
-        f"The paper derives the stability polynomial of RK6 from the stages (3.1) and prints the update {upd['where']} "
-        f"as y_(n+1) = y_n + (h lambda y_n / {divisor}) P(z) with P(z) = {poly_text(bracket)}. Read as printed, "
-        f"y_(n+1)/y_n = 1 + z P(z)/{divisor} = {poly_text(literal)}, which agrees with e^z only to order "
-        f"{implied_order(literal)} and contradicts the paper's own (3.4). What (3.4) follows from is "
-        f"y_(n+1) = y_n P(z)/{divisor} = y_n ({poly_text(as_quotient)}), with neither the 'y_n +' nor the "
-        "'h lambda' of the print"
-        + (" - and that is rkarm's computed polynomial of RK6, exactly." if as_quotient == computed else ".")
-    )
+    s.text(update_paragraph(data["stability_update"][0], "(3.4)"))
     polynomial_table(s, data["polynomial"])
     ends = {name: stability_interval(name)[0] for name in ("RK6", "RK-Butcher")}
     s.text(

@@ -670,6 +670,80 @@ def test_2008_printed_conditions_against_matrix_products() -> None:
     assert conds["(4.10)"].literal(bad) == Fraction(1, 100)
 
 
+def test_2008_every_printed_condition_against_matrix_products_on_a_perturbed_formula() -> None:
+    """All 21 transcribed conditions, literal and read, against matrix-vector products on LF7 with every
+    coefficient perturbed (so that no condition holds and a wrong index range shows): the transcription's nested
+    loops over the paper's ranges and the products over masked matrices are two ways of writing each sum."""
+    from rkarm.reproduce.conditions2008 import STAGES, PaperCoefficients, printed_conditions
+
+    A, b, c = _paper_arrays("LF7")
+    alpha = np.full(9, Fraction(0), dtype=object)
+    data = _method_file("LF7")
+    for r, i in enumerate(STAGES):
+        alpha[i] = Fraction(data["alpha"][r])
+    rng = np.random.default_rng(7)
+    bump = lambda: Fraction(int(rng.integers(1, 50)), 997)  # noqa: E731
+    for i in STAGES:
+        b[i] += bump()
+        alpha[i] += bump()
+        c[i] += bump() if i > 1 else 0
+        for j in STAGES:
+            A[i, j] += bump() if j < i else 0
+    beta2 = Fraction(data["beta2"]) + bump()
+    p = PaperCoefficients(
+        a={i: {j: A[i, j] for j in STAGES if j < i} for i in STAGES},
+        c={i: c[i] for i in STAGES},
+        alpha={i: alpha[i] for i in STAGES},
+        b={i: b[i] for i in STAGES},
+        beta2=beta2,
+    )
+    one = np.full(9, Fraction(1), dtype=object)
+    cp = [c**k for k in range(6)]
+    worst = lambda xs: max(xs, key=abs)  # noqa: E731 (the transcription reports the largest defect, signed)
+    c2 = lambda idx: worst([(_from(A, 3) @ c)[i] + alpha[i] - c[i] ** 2 / 2 for i in idx])  # noqa: E731
+    c3 = lambda idx: worst([(_from(A, 3) @ cp[2])[i] - c[i] ** 3 / 3 for i in idx])  # noqa: E731
+    cum_c2 = np.array([sum(cp[2][4:i], Fraction(0)) for i in range(9)], dtype=object)
+    bac = lambda k, rhs: _from(b, 5) @ _from(A, 4) @ cp[k] - rhs  # noqa: E731
+    baac = lambda k, rhs: _from(b, 6) @ _from(A, 5) @ _from(A, 4) @ cp[k] - rhs  # noqa: E731
+    expected: dict[str, tuple[Fraction, Fraction | None]] = {
+        "(4.2)": (alpha[3] - c[3] ** 2 / 2, None),
+        "(4.3)": (c2((4, 5, 8)), c2(range(4, 9))),
+        "(4.4)": (c3((4, 5, 8)), c3(range(4, 9))),
+        "(4.5)": (worst([A[3, 1] - c[3]] + [A[i, 1] + (_from(A, 3) @ one)[i] - c[i] for i in range(4, 9)]), None),
+        "(4.6)": (worst([(b @ A)[j] - b[j] * (1 - c[j]) for j in range(4, 8)]), None),
+        "(4.7)": (_from(b, 4) @ A[:, 3], None),
+        "(4.8)": (_from(b, 6) @ _from(A, 5) @ _from(A, 4) @ A[:, 3], None),
+        "(4.9)": (_from(b, 5) @ _from(A, 4) @ (c * A[:, 3]), None),
+        "(4.10)": (b[1] + sum(_from(b, 4)) - 1, None),
+        "(4.11)": (_from(b, 4) @ c + beta2 - Fraction(1, 2), None),
+        "(4.12)": (_from(b, 4) @ cp[2] - Fraction(1, 3), None),
+        "(4.13)": (bac(2, Fraction(1, 12)), None),
+        "(4.14)": (bac(3, Fraction(1, 20)), None),
+        "(4.15)": (
+            _from(b, 6) @ ((_from(A, 5) * _from(A, 5)) @ one * cum_c2) - Fraction(1, 60),
+            baac(2, Fraction(1, 60)),
+        ),
+        "(4.16)": (bac(4, Fraction(1, 30)), None),
+        "(4.17)": (baac(3, Fraction(1, 120)), None),
+        "(4.18)": (_from(b, 7) @ _from(A, 6) @ _from(A, 5) @ _from(A, 4) @ cp[2] - Fraction(1, 360), None),
+        "(4.19)": (bac(5, Fraction(1, 42)), None),
+        "(4.20)": (baac(4, Fraction(1, 210)), None),
+        "(4.21)": (
+            _from(b, 7) @ _from(A, 6) @ _from(A, 5) @ (cp[3] * (_from(A, 4) @ one)) - Fraction(1, 840),
+            _from(b, 7) @ _from(A, 6) @ _from(A, 5) @ _from(A, 4) @ cp[3] - Fraction(1, 840),
+        ),
+        "(4.22)": (_from(b, 6) @ _from(A, 5) @ (c * (_from(A, 4) @ cp[3])) - Fraction(1, 168), None),
+    }
+    conds = {cond.where: cond for cond in printed_conditions()}
+    assert set(conds) == set(expected)
+    for where, (literal, read) in expected.items():
+        assert conds[where].literal(p) == literal != 0, where
+        reading = conds[where].reading
+        assert (reading is None) == (read is None), where
+        if reading is not None:
+            assert reading(p) == read != 0, where
+
+
 def _bracket(quote: str) -> list[Fraction]:
     """The integer coefficients of the bracket P(z) after "\\frac{h\\lambda y_n}{2160}" in a printed update."""
     inner = re.sub(r"\\quad \(\d+\)", "", quote.split("}{2160}", 1)[1])
@@ -700,7 +774,7 @@ def test_2008_stability_update_and_polynomials() -> None:
     text2009 = to_markdown(ponalagusamy2009.build())
     assert "prints the update eq. (11)" in text2009 and "contradicts the paper's own (12)" in text2009
     # section 2: each printed RK6 with its order and the finder's single correction
-    assert "| `rk6-a72-36-13.toml` | the table with the text's a72 only | a72 = 36/13 (22/13) | 1 |" in text
+    assert "| `rk6-a72-36-13.toml` | RK6 (the 2009 table) with the text's a72 only | a72 = 36/13 (22/13) | 1 |" in text
     assert "a53 = 35/48 (printed -35/48)" in text
     # section 4: the literal (4.21) misses by 19423/7087500 = 2.7e-3
     assert "2.74e-03 (= 19423/7087500)" in text
@@ -718,16 +792,28 @@ def test_2008_nonlinear_arm_section() -> None:
         assert re.search(rf"\| {name} \| [^|]+ \| opposite sign \|", section), name
     for name in ("D12", "D22", "D112", "D122"):
         assert re.search(rf"\| {name} \| [^|]+ \| agrees \|", section), name
-    residuals = dict(re.findall(r"\| (\(5\.[25]\)[^|]+) \| ([^|]+) \|", section))
-    assert len(residuals) == 6
+    residuals = dict(re.findall(r"\| (\(5\.[235]\)[^|]+) \| ([^|]+) \|", section))
+    assert len(residuals) == 8
     for eq, r in residuals.items():
         assert (float(r) < 1e-12) == ("as printed" not in eq), eq
 
 
 def test_2012_figures_1_2_redrawn() -> None:
-    """Figures 1-2 (issue 20): the exact curves are the matrix exponential's solution (scipy expm), the RKCeM
-    curves at the tabulated times are Table 1's computed columns (a second run, recorded only there), the
-    error curves are |RKCeM - exact| of the same lines, and the markers are the printed values (tomllib)."""
+    """Figures 1-2 (issue 20): the exact curves are the matrix exponential's solution (scipy expm); the RKCeM
+    curves of all four states at t = 0.5 are a 30-digit centroidal-mean RK4 (tests/reference/mean_rk4.py, 50
+    steps), and the error curves there its distance from expm; at the tabulated times the RKCeM curves are
+    Table 1's computed columns; the markers are the printed values (tomllib)."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from reference import mean_rk4
+
+    A10, A11, B10, A20, A21, B20 = (ARM.A10, ARM.A11, ARM.B10, ARM.A20, ARM.A21, ARM.B20)
+
+    def f(t: float, y: list) -> list:  # type: ignore[type-arg]
+        return [y[1], B10 - A11 * y[1] - A10 * y[0], y[3], B20 - A21 * y[3] - A20 * y[2]]
+
+    ref, _ = mean_rk4.integrate("centroidal", f, 0.0, 0.5, list(ARM.y0), 50, dps=30)
     data = tomllib.loads((REPO / "python/rkarm/reproduce/data/muthukrishnan2012.toml").read_text())
     look = {(v["table"], v["t"], v["column"]): v["value"] for v in data["value"]}
     h = float(data["paper"]["h"])
@@ -741,6 +827,9 @@ def test_2012_figures_1_2_redrawn() -> None:
             assert abs(exact[j] - offset - _expm_exact(t[j])[k]) < 1e-13
         err = ax2.lines[0].get_ydata()
         np.testing.assert_allclose(err, np.maximum(np.abs(rkcem - exact)[1:], 1e-18), rtol=0, atol=2e-15)
+        half = int(np.argmin(np.abs(t - 0.5)))
+        assert abs(rkcem[half] - offset - float(ref[k])) < 1e-12
+        assert abs(err[half - 1] - abs(float(ref[k]) - _expm_exact(0.5)[k])) < 1e-12
         if k in (0, 2):
             joint = k // 2
             at = [int(np.argmin(np.abs(t - tt))) for tt in muthukrishnan2012.TIMES_2012]

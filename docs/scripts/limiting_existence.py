@@ -7,7 +7,7 @@ docs/limiting-formulas.md section 2 writes them), without rkarm, and handed to S
 install singular`), whose `slimgb` over Q computes in exact rational arithmetic.
 
     python docs/scripts/limiting_existence.py 5 6       # no 5 f + y'' formula of order 6 (under a second)
-    python docs/scripts/limiting_existence.py 6 7       # no 6 f + y'' formula of order 7
+    python docs/scripts/limiting_existence.py 6 7 --char 32003   # 6 f + y'', order 7, modulo a prime (24 s)
     python docs/scripts/limiting_existence.py --check methods/limiting/lf7.toml 7 7   # the generator, checked
 
 A formula with fewer evaluations of f is one with more whose extra stages have weight 0, so "none with m"
@@ -68,7 +68,7 @@ def conditions(m: int, p: int) -> tuple[list[sp.Expr], list[sp.Symbol]]:
     al = [sp.Integer(0), *sp.symbols(f"al1:{m}")]
     b = list(sp.symbols(f"b0:{m}"))
     beta2 = sp.Symbol("beta2")
-    a = {(i, j): sp.Symbol(f"a{i}{j}") for i in range(1, m) for j in range(1, i)}
+    a = {(i, j): sp.Symbol(f"a{i}_{j}") for i in range(1, m) for j in range(1, i)}
 
     @cache
     def phi(i: int, t: Tree) -> sp.Expr:
@@ -114,11 +114,16 @@ def check(path: Path, m: int, p: int) -> int:
     d = tomllib.loads(path.read_text())
     if len(d["c"]) != m:
         sys.exit(f"{path}: {len(d['c'])} f-stages, not {m}")
+    rows = [[sp.Rational(x) for x in row] for row in d["A"]]
+    c = [sp.Rational(x) for x in d["c"]]
+    # the generator eliminates a_i0 by the row sums and puts stage 0 at c = 0: hold the file to both
+    if c[0] != 0 or any(sum(rows[i]) != c[i] for i in range(1, m)):
+        return len(conditions(m, p)[0])
     eqs, _ = conditions(m, p)
     sub = {sp.Symbol(f"b{i}"): sp.Rational(d["b"][i]) for i in range(m)} | {sp.Symbol("beta2"): sp.Rational(d["beta2"])}
     for i in range(1, m):
         sub |= {sp.Symbol(f"c{i}"): sp.Rational(d["c"][i]), sp.Symbol(f"al{i}"): sp.Rational(d["alpha"][i])}
-        sub |= {sp.Symbol(f"a{i}{j}"): sp.Rational(d["A"][i][j]) for j in range(1, i)}
+        sub |= {sp.Symbol(f"a{i}_{j}"): sp.Rational(d["A"][i][j]) for j in range(1, i)}
     return sum(e.subs(sub) != 0 for e in eqs)
 
 

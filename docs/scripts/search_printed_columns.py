@@ -24,12 +24,12 @@ def main() -> None:
     print(f"a candidate explains a column if it matches every printed value to {EXPLAINED:g}\n")
     d2008, d2012 = load("2008")["value"], load("2012")["value"]
     papers = (
-        ("2008", s2008.printed_columns(d2008), TIMES, s2008.SEARCH_H, 0.0),
-        ("2012", m2012.printed_columns(d2012), m2012.TIMES_2012, m2012.SEARCH_H, 1.0),
+        ("2008", s2008.printed_columns(d2008), TIMES, s2008.SEARCH_H),
+        ("2012", m2012.printed_columns(d2012), m2012.TIMES_2012, m2012.SEARCH_H),
     )
-    for paper, columns, times, hs, offset in papers:
+    for paper, columns, times, hs in papers:
         print(f"== [{paper}], steps {', '.join(f'{h:g}' for h in hs)}")
-        for r in search(columns, times, hs, offset=offset, keep=keep):
+        for r in search(columns, times, hs, keep=keep):
             verdict = "EXPLAINED" if r.explained else "not explained"
             print(f"{r.label}: printed error {r.printed_error:.3e}, {r.tried} candidates, {verdict}")
             for c in r.best:
@@ -38,7 +38,7 @@ def main() -> None:
     print("== [2008] the joints' (A0, A1, B0) fitted to the printed e and e' (least squares)")
     columns = s2008.printed_columns(d2008)
     for label, _ in s2008.METHODS_2008:
-        e1, x2, e3, x4 = (v for key, (_, v) in columns.items() if key.endswith(f", {label}"))  # tables 1-4
+        e1, x2, e3, x4 = (columns[f"table {k + 1} ({s2008.STATE_NAMES[k]}), {label}"][1] for k in range(4))
         for joint, (e, r) in enumerate(((e1, x2), (e3, x4)), start=1):
             fit = fit_joint(TIMES, e, r)
             params = ", ".join(f"{x:.6g}" for x in fit["params"])

@@ -116,9 +116,9 @@ def initial_rows(sc: Scenario, initial: dict[str, Any], gains: dict[str, Any]) -
         printed = initial[key]
         used = np.zeros(sc.n) if start is None else np.asarray(start, dtype=np.float64)
         same = [float(v) for v in printed] == used.tolist()
-        rows.append([name, ", ".join(printed), ", ".join(f"{v:g}" for v in used), "same" if same else "DIFFERS"])
-    if initial.get("note"):
-        rows[1][3] += f" ({initial['note']})"
+        note = initial.get(f"{key}_note")
+        verdict = ("same" if same else "DIFFERS") + (f" ({note})" if note else "")
+        rows.append([name, ", ".join(printed), ", ".join(f"{v:g}" for v in used), verdict])
     used_gains = sc.controller.gains
     for name, key in (("K_P", "kp"), ("K_D", "kd"), ("K_I", "ki")):
         used = np.broadcast_to(np.asarray(used_gains[key], dtype=np.float64), (sc.n,)).tolist()

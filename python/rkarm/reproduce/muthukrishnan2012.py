@@ -118,10 +118,11 @@ SEARCH_H = (0.5, 0.25, 0.1, 0.05, 0.02, 0.01, 0.005)
 
 
 def printed_columns(values: list[dict[str, Any]]) -> dict[str, tuple[int, list[float]]]:
-    """The printed RKCeM columns q1, q2 of Table 1 for :func:`rkarm.reproduce.search.search` (offset 1: q = e + 1):
-    label -> (state index, the printed values at TIMES_2012)."""
+    """The printed RKCeM columns q1, q2 of Table 1 for :func:`rkarm.reproduce.search.search`, as the states they
+    print, e = q - q_d (eq. 3.9, each joint's set point): label -> (state index, e at TIMES_2012)."""
     look = {(v["table"], v["t"], v["column"]): v["value"] for v in values}
-    return {f"Table 1, RKCeM {q}": (k, [look[(1, t, q)] for t in TIMES_2012]) for q, k in (("q1", 0), ("q2", 2))}
+    joints = (("q1", 0, SET_POINTS[0]), ("q2", 2, SET_POINTS[1]))
+    return {f"Table 1, RKCeM {q}": (k, [look[(1, t, q)] - qd for t in TIMES_2012]) for q, k, qd in joints}
 
 
 def search_section(s: Section, values: list[dict[str, Any]]) -> None:
@@ -130,9 +131,9 @@ def search_section(s: Section, values: list[dict[str, Any]]) -> None:
     s.text(
         "The printed RKCeM columns have the magnitude of rkarm's RKCeM errors but not their digits. Which method, "
         "step and reading of the model does reproduce them? (`rkarm.reproduce.search`; `python "
-        "docs/scripts/search_printed_columns.py` prints the full ranking; q = e + 1.)"
+        "docs/scripts/search_printed_columns.py` prints the full ranking; e = q - q_d.)"
     )
-    search_table(s, search(columns, TIMES_2012, SEARCH_H, offset=1.0), SEARCH_H, "9 decimals")
+    search_table(s, search(columns, TIMES_2012, SEARCH_H), SEARCH_H, "9 decimals")
 
 
 def build() -> Report:
@@ -227,7 +228,8 @@ def build() -> Report:
     f1, f2 = solution_figures(h, data["value"])
     s.text(
         f"The paper's Figures 1 and 2 show 'the exact and discrete solutions and the absolute error between them' "
-        f"for q1, q1', q2, q2'; the transcription holds only their captions, so they are redrawn from rkarm's runs "
+        f"for q1, q1', q2, q2' (printed 'q1, q1, q2 and q2', the primes lost); the transcription only refers to "
+        f"them, so they are redrawn from rkarm's runs "
         f"(RKCeM at h = {h:g}, every step; exact = the closed form), with the printed Table 1-2 values of q1 and "
         "q2 as markers. The paper prints no values of q1', q2'."
     )

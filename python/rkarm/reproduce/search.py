@@ -99,21 +99,19 @@ def search(
     columns: Mapping[str, tuple[int, Sequence[float]]],
     times: Sequence[float],
     hs: Sequence[float],
-    offset: float = 0.0,
     keep: int = 3,
 ) -> list[ColumnSearch]:
     """Search every candidate for each printed column.
 
-    ``columns``: label -> (state index k of e = (e1, e2, e3, e4), printed values at ``times``); the printed
-    values are ``e_k + offset`` (the 2012 paper prints q = e + 1). ``times`` start at 0 (not compared: every
-    candidate starts at e(0)); ``hs`` must reach every time.
+    ``columns``: label -> (state index k of e = (e1, e2, e3, e4), the printed values of e_k at ``times``).
+    ``times`` start at 0 (not compared: every candidate starts at e(0)); ``hs`` must reach every time.
     """
     t = tuple(float(x) for x in times)
     runs = _runs(t, tuple(float(h) for h in hs))
     exact = LinearArm.paper().exact(np.asarray(t))
     out = []
     for label, (k, values) in columns.items():
-        v = np.asarray(values, dtype=np.float64) - offset
+        v = np.asarray(values, dtype=np.float64)
         ranked = sorted(
             (Candidate(reading, m, h, float(np.max(np.abs(y[k, 1:] - v[1:])))) for reading, m, h, y in runs),
             key=lambda c: c.residual,

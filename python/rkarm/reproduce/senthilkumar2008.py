@@ -44,7 +44,7 @@ CONVERGENCE_T = 10.0
 #: The 2008 paper's RK6 as printed, shipped in methods/printed/: (file, where it is printed).
 PRINTED_RK6 = (
     ("rk6-senthilkumar2008-text.toml", "the formula text, eq. (2.2)"),
-    ("rk6-a72-36-13.toml", "the table with the text's a72 only"),
+    ("rk6-a72-36-13.toml", "RK6 (the 2009 table) with the text's a72 only"),
     ("rk6-senthilkumar2008-table.toml", "the table of section 2"),
 )
 
@@ -197,7 +197,8 @@ def conditions_section(s: Section) -> None:
         "formula (4.1), transcribed with their printed index ranges (`rkarm.reproduce.conditions2008`; stage 2 "
         "is y'') and evaluated exactly (fractions) on rkarm's LF7. Residual = left side - right side; where an "
         "equation cannot be read as printed, rkarm's reading is evaluated beside the literal one. LF7 has "
-        f"computed order {m.order} from the B-series order conditions (docs/limiting-formulas.md), so every "
+        f"computed order {m.order} from the B-series order conditions (docs/limiting-formulas.md) and satisfies "
+        "the paper's assumptions (c8 = 1, b3 = 0, (4.2)-(4.4), and D(1), from which (4.6)-(4.9) follow), so every "
         "read condition must vanish."
     )
     rows = []
@@ -270,6 +271,8 @@ def nonlinear_arm_section(s: Section) -> None:
     t = got
     as_printed = t.D11 * ddq[:, 0] + t.D12 * ddq[:, 1] + t.D122 * ddq[:, 1] ** 2 + t.D112 * dq[:, 0] * dq[:, 1] + t.D1
     read = t.D11 * ddq[:, 0] + t.D12 * ddq[:, 1] + t.D122 * dq[:, 1] ** 2 + t.D112 * dq[:, 0] * dq[:, 1] + t.D1
+    t2_printed = t.D21 * ddq[:, 0] + t.D22 * ddq[:, 1] + t.D122 * dq[:, 0] ** 2 + t.D2
+    t2_read = t.D21 * ddq[:, 0] + t.D22 * ddq[:, 1] + t.D211 * dq[:, 0] ** 2 + t.D2
     acc = arm.forward_dynamics(q, dq, T)
     x2, x4 = dq[:, 0], dq[:, 1]
     d = t.D11 * t.D22 - t.D12**2
@@ -280,6 +283,8 @@ def nonlinear_arm_section(s: Section) -> None:
     rows = [
         ["(5.2) with D122 (q2'')^2, as printed", sci(float(np.max(np.abs(as_printed - T[:, 0]))))],
         ["(5.2) with D122 (q2')^2", sci(float(np.max(np.abs(read - T[:, 0]))))],
+        ["(5.3) with D122 (q1')^2, as printed", sci(float(np.max(np.abs(t2_printed - T[:, 1]))))],
+        ["(5.3) with D211 (q1')^2", sci(float(np.max(np.abs(t2_read - T[:, 1]))))],
         ["(5.5) x2' as printed", sci(float(np.max(np.abs((t.D22 * p1 - t.D12 * p2) / d - acc[:, 0]))))],
         ["(5.5) x4' as printed (-D12/d twice)", sci(float(np.max(np.abs((-t.D12 * p1 - t.D12 * p2) / d - acc[:, 1]))))],
         [
@@ -292,10 +297,10 @@ def nonlinear_arm_section(s: Section) -> None:
         ],
     ]
     s.text(
-        "The equations, with the computed terms, against the chain: (5.2) against its inverse dynamics (joint 1's "
-        "torque), (5.5) against its forward dynamics (accelerations). In the read (5.5), r1 = T1 - (D122 X4^2 + "
-        "D112 X2 X4 + D1) and r2 = T2 - (D211 X2^2 + D2): the velocity terms swap their X2, X4 and enter with "
-        "the opposite sign, and x4' has D11/d where the print repeats -D12/d."
+        "The equations, with the computed terms, against the chain: (5.2) and (5.3) against its inverse dynamics "
+        "(the joints' torques), (5.5) against its forward dynamics (accelerations). In the read (5.5), "
+        "r1 = T1 - (D122 X4^2 + D112 X2 X4 + D1) and r2 = T2 - (D211 X2^2 + D2): the velocity terms swap their "
+        "X2, X4 and enter with the opposite sign, and x4' has D11/d where the print repeats -D12/d."
     )
     s.table("The printed equations against the chain (max |residual|)", ["equation", "max residual"], rows)
 
@@ -354,7 +359,9 @@ def search_section(s: Section, values: list[dict[str, Any]]) -> None:
     s.text(
         f"No parameters make a joint's two printed columns an exact solution: the best joint fit misses by "
         f"{joint_best:.2e}. A single column alone comes as close as {single_best[0]:.1e} ({single_best[1]}), "
-        "but with parameters that do not fit its joint's other column; e and e' of one joint come from one set."
+        "but with parameters that do not fit its joint's other column; e and e' of one joint come from one set. "
+        "With 3 parameters for 4 values a single column leaves one degree of freedom, so a close fit alone is "
+        "no evidence."
     )
 
 

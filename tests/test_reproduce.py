@@ -30,6 +30,7 @@ What is tested, and against what:
 
 from __future__ import annotations
 
+import functools
 import re
 import shutil
 import subprocess
@@ -118,7 +119,6 @@ from rkarm.reproduce import (  # noqa: E402
     _stability,
     baccouch2024,
     muthukrishnan2012,
-    ponalagusamy2009,
     reproduce,
 )
 from rkarm.reproduce import senthilkumar2008 as s2008  # noqa: E402
@@ -126,6 +126,16 @@ from rkarm.reproduce.data import PAPER_FILES, load, printed_number  # noqa: E402
 from rkarm.reproduce.report import to_markdown  # noqa: E402
 
 ARM = rkarm.models.LinearArm.paper()
+
+
+@functools.cache
+def _markdown(paper: str) -> str:
+    """A paper's report as Markdown, built once per test session (the reports are deterministic)."""
+    from rkarm.reproduce import build
+
+    return to_markdown(build(paper))
+
+
 REPO = Path(__file__).resolve().parent.parent
 
 
@@ -534,7 +544,7 @@ def test_2012_mean_fallbacks_are_counted_where_a_slope_changes_sign() -> None:
     delta = 1e-6  # e2' by a central difference of the closed form
     d2 = [(ARM.exact(t + delta)[1] - ARM.exact(t - delta)[1]) / (2 * delta) for t in ((k - 1) * h, k * h)]
     assert d2[0] * d2[1] < 0, d2
-    text = to_markdown(muthukrishnan2012.build())
+    text = _markdown("2012")
     assert "At the first step" not in text
     assert f"in step {k} (t = {(k - 1) * h:.2f} ... {k * h:.2f})" in text
 
@@ -553,7 +563,7 @@ def test_2009_reads_joint_2_squared_by_its_own_exact_solution() -> None:
     assert np.allclose(roots, printed, atol=1e-9), (roots, printed)
     assert np.iscomplex(np.roots([1.0, a21, a20])).all()
     assert abs(b20**2 / a20**2 - exact["e3.constant"]) < 1e-8
-    text = to_markdown(ponalagusamy2009.build())
+    text = _markdown("2009")
     assert "exact solution (6)" in text and "eq. 5.7" not in text
 
 
@@ -572,7 +582,7 @@ def test_2012_errors_keep_their_signs() -> None:
     ]
     opposite, same = sum(p < 0 for p in products), sum(p > 0 for p in products)
     assert look[(1, 0.5, "q1")] - look[(1, 0.5, "ex-q1")] < 0 < cols["signed"][0, 1]  # the issue's example
-    text = to_markdown(muthukrishnan2012.build())
+    text = _markdown("2012")
     assert f"opposite signs at {opposite} of the times and the same sign at {same} (" in text
     assert "| 0.50 | 1.81e-06 | 5.7240E-06 | -5.72e-06 |" in text
 
@@ -596,7 +606,7 @@ def test_2008_printed_errors_are_read_in_their_own_rows_convention() -> None:
         neither += how == "neither"
     assert [conventions[(3, t, "RK4")] for t in (0.25, 0.5, 0.75, 1.0)] == ["num - ex"] + ["ex - num"] * 3
     assert 0 < neither < 10
-    text = to_markdown(s2008.build())
+    text = _markdown("2008")
     assert text.count("(of abs)") == neither
     assert "| 0.25 | 1.56e-10 | -0.0000834654 | num - ex |" in text
     assert "| -0.0000834654 | num - ex | 8.35e-05 |" in text  # computed - printed, the sign kept
@@ -768,10 +778,10 @@ def test_2008_stability_update_and_polynomials() -> None:
         assert _poly_from_tableau(p["method"]) == [Fraction(x) for x in p["coefficients"]], p["label"]
     quotient = [x / 2160 for x in bracket]
     assert quotient == _poly_from_tableau("RK6")
-    text = to_markdown(s2008.build())
+    text = _markdown("2008")
     assert "agrees with e^z only to order 1 and contradicts the paper's own (3.4)" in text
     assert "that is rkarm's computed polynomial of RK6, exactly" in text
-    text2009 = to_markdown(ponalagusamy2009.build())
+    text2009 = _markdown("2009")
     assert "prints the update eq. (11)" in text2009 and "contradicts the paper's own (12)" in text2009
     # section 2: each printed RK6 with its order and the finder's single correction
     assert "| `rk6-a72-36-13.toml` | RK6 (the 2009 table) with the text's a72 only | a72 = 36/13 (22/13) | 1 |" in text
@@ -784,7 +794,7 @@ def test_2008_nonlinear_arm_section() -> None:
     """The printed terms' verdicts follow the closed forms of docs/errata.md: the printed D11 lacks M2 d2^2
     (5 at the papers' values), D211, D1, D2 have the opposite sign; the read equations reproduce the chain to
     round-off and the printed ones miss by O(1)."""
-    text = to_markdown(s2008.build())
+    text = _markdown("2008")
     i = text.index("## The nonlinear 2-link arm")
     section = text[i : text.index("## ", i + 3)]
     assert "| D11 | 5.00e+00 | differs by a constant, -5 |" in section
@@ -869,7 +879,7 @@ def test_2024_printed_initial_conditions_and_gains_beside_the_scenarios() -> Non
         assert [float(x) for x in e["dtheta"]] == sc["initial"]["dtheta"]
         assert [float(x) for x in e["integral"]] == sc["initial"]["integral"]
         assert e["quote"].count("\n") == len(e["theta"]) - 1  # one printed row per joint
-    text = to_markdown(baccouch2024.build())
+    text = _markdown("2024")
     assert "DIFFERS" not in text
     assert text.count("| θ(0) |") == 6 and text.count("| K_I |") == 6
     assert "| pi/2, 0, pi/2 | the reading: pi/2, 0, pi/2; the other reading the text allows: pi/2, 0, 0 |" in text
@@ -933,9 +943,9 @@ def test_2008_and_2012_searches_in_the_reports() -> None:
         y = y + 0.25 * (ARM.A @ y + ARM.b)
         euler.append(y[3])
     residual = max(abs(a - b) for a, b in zip(euler, printed_x4[1:], strict=True))
-    text = to_markdown(s2008.build())
+    text = _markdown("2008")
     row = next(line for line in text.splitlines() if line.startswith("| table 4 (x4), RKAM |"))
     assert f"Euler, h = 0.25, rkarm's model: {residual:.2e}" in row and row.endswith("| no |")
     assert text.count("| no |") == 16 and "No candidate explains any column" in text
-    text = to_markdown(muthukrishnan2012.build())
+    text = _markdown("2012")
     assert text.count("| no |") == 2 and "No candidate explains any column" in text

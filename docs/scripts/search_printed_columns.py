@@ -13,7 +13,7 @@ from rkarm.reproduce import muthukrishnan2012 as m2012
 from rkarm.reproduce import senthilkumar2008 as s2008
 from rkarm.reproduce._common import TIMES
 from rkarm.reproduce.data import load
-from rkarm.reproduce.search import EXPLAINED, READINGS_SEARCHED, fit_joint, search, searched_methods
+from rkarm.reproduce.search import EXPLAINED, READINGS_SEARCHED, search, searched_methods
 
 
 def main() -> None:
@@ -36,13 +36,10 @@ def main() -> None:
                 print(f"    {c.residual:.3e}  {c.method:<22} h = {c.h:<7g} {c.reading}")
         print()
     print("== [2008] the joints' (A0, A1, B0) fitted to the printed e and e' (least squares)")
-    columns = s2008.printed_columns(d2008)
-    for label, _ in s2008.METHODS_2008:
-        e1, x2, e3, x4 = (columns[f"table {k + 1} ({s2008.STATE_NAMES[k]}), {label}"][1] for k in range(4))
-        for joint, (e, r) in enumerate(((e1, x2), (e3, x4)), start=1):
-            fit = fit_joint(TIMES, e, r)
-            params = ", ".join(f"{x:.6g}" for x in fit["params"])
-            print(f"{label:<11} joint {joint}: residual {fit['residual']:.3e} at (A0, A1, B0) = ({params})")
+    for label, fits in s2008.joint_fits(d2008).items():
+        for joint, fit in fits.items():
+            params = ", ".join(f"{x:.6g}" for x in fit["both"]["params"])
+            print(f"{label:<11} joint {joint}: residual {fit['both']['residual']:.3e} at (A0, A1, B0) = ({params})")
 
 
 if __name__ == "__main__":

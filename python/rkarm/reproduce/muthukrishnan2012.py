@@ -127,13 +127,11 @@ def printed_columns(values: list[dict[str, Any]]) -> dict[str, tuple[int, list[f
 
 def search_section(s: Section, values: list[dict[str, Any]]) -> None:
     """What could have produced the printed q1, q2 columns of RKCeM (rkarm.reproduce.search)."""
-    columns = printed_columns(values)
     s.text(
         "The printed RKCeM columns have the magnitude of rkarm's RKCeM errors but not their digits. Which method, "
-        "step and reading of the model does reproduce them? (`rkarm.reproduce.search`; `python "
-        "docs/scripts/search_printed_columns.py` prints the full ranking; e = q - q_d.)"
+        "step and reading of the model does reproduce them (as e = q - q_d)?"
     )
-    search_table(s, search(columns, TIMES_2012, SEARCH_H), SEARCH_H, "9 decimals")
+    search_table(s, search(printed_columns(values), TIMES_2012, SEARCH_H), SEARCH_H, "9 decimals")
 
 
 def build() -> Report:

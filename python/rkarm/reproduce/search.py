@@ -184,8 +184,9 @@ def search_table(s: Any, results: list[ColumnSearch], hs: Sequence[float], digit
     """The search's table and verdict in a report section (``s``: a report Section)."""
     n_methods = len(searched_methods())
     s.text(
-        f"Candidates: {n_methods} methods (every method rkarm ships, the nonlinear means and limiting formulas "
-        "included, and the papers' misprinted ones of `methods/printed/`) x the steps h = "
+        "The search: `rkarm.reproduce.search`; `python docs/scripts/search_printed_columns.py` prints the full "
+        f"ranking. Candidates: {n_methods} methods (every method rkarm ships, the nonlinear means and limiting "
+        "formulas included, and the papers' misprinted ones of `methods/printed/`) x the steps h = "
         + ", ".join(f"{h:g}" for h in hs)
         + f" x {len(READINGS_SEARCHED)} readings of the model ("
         + "; ".join(READINGS_SEARCHED)

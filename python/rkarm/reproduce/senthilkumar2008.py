@@ -320,30 +320,37 @@ def printed_columns(values: list[dict[str, Any]]) -> dict[str, tuple[int, list[f
     }
 
 
+def joint_fits(values: list[dict[str, Any]]) -> dict[str, dict[int, dict[str, Any]]]:
+    """Per method column and joint (1, 2): ``fit_joint`` of the printed e and e' together ("both") and of each
+    alone ("e", "rate")."""
+    columns = printed_columns(values)
+    out: dict[str, dict[int, dict[str, Any]]] = {}
+    for lab, _ in METHODS_2008:
+        e1, x2, e3, x4 = (columns[f"table {k + 1} ({STATE_NAMES[k]}), {lab}"][1] for k in range(4))
+        out[lab] = {
+            joint: {"both": fit_joint(TIMES, e, r), "e": fit_joint(TIMES, e, None), "rate": fit_joint(TIMES, None, r)}
+            for joint, (e, r) in ((1, (e1, x2)), (2, (e3, x4)))
+        }
+    return out
+
+
 def search_section(s: Section, values: list[dict[str, Any]]) -> None:
     """What could have produced the printed numerical columns (rkarm.reproduce.search)."""
-    look = {(v["table"], v["t"], v["method"], v["kind"]): v["value"] for v in values}
-    columns = printed_columns(values)
-    s.text(
-        "For each printed numerical column, the search (`rkarm.reproduce.search`; "
-        "`python docs/scripts/search_printed_columns.py` prints the full ranking) asks which method, step and "
-        "reading of the model reproduces it."
-    )
-    search_table(s, search(columns, TIMES, SEARCH_H), SEARCH_H, "10 decimals")
+    s.text("For each printed numerical column: which method, step and reading of the model reproduces it?")
+    search_table(s, search(printed_columns(values), TIMES, SEARCH_H), SEARCH_H, "10 decimals")
     rows = []
     joint_best, single_best = np.inf, (np.inf, "")
-    for lab, name in METHODS_2008:
+    for lab, fits in joint_fits(values).items():
         row = [lab]
-        for te, tr in ((1, 2), (3, 4)):
-            e = [look[(te, t, name, "solution")] for t in TIMES]
-            r = [look[(tr, t, name, "solution")] for t in TIMES]
-            both, alone = fit_joint(TIMES, e, r), [fit_joint(TIMES, e, None), fit_joint(TIMES, None, r)]
-            row.append(f"{both['residual']:.2e} at (" + ", ".join(f"{x:.4g}" for x in both["params"]) + ")")
-            row.append(", ".join(f"{a['residual']:.1e}" for a in alone))
-            joint_best = min(joint_best, both["residual"])
-            for a, tb in zip(alone, (te, tr), strict=True):
-                if a["residual"] < single_best[0]:
-                    single_best = (a["residual"], f"table {tb}, {lab}")
+        for joint, fit in fits.items():
+            row.append(
+                f"{fit['both']['residual']:.2e} at (" + ", ".join(f"{x:.4g}" for x in fit["both"]["params"]) + ")"
+            )
+            row.append(", ".join(f"{fit[k]['residual']:.1e}" for k in ("e", "rate")))
+            joint_best = min(joint_best, fit["both"]["residual"])
+            for k, tb in (("e", 2 * joint - 1), ("rate", 2 * joint)):
+                if fit[k]["residual"] < single_best[0]:
+                    single_best = (fit[k]["residual"], f"table {tb}, {lab}")
         rows.append(row)
     s.text(
         "A second question: is a printed column an exact solution of the model with some other parameters? For "

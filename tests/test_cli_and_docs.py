@@ -102,6 +102,8 @@ def test_demo_orders_are_those_of_the_methods() -> None:
         "rkarm.events",
         "rkarm.identify",
         "rkarm.batch",
+        "rkarm.compiled",
+        "rkarm.ensemble",
         "rkarm.scenarios",
         "rkarm.control",
         "rkarm.models.tree",

@@ -9,6 +9,8 @@ Methods are exact data (``rkarm.methods()``, ``rkarm.method(name)``,
 from . import control, errors, events, models, scenarios, systems
 from ._core import __version__
 from .batch import BatchResult, simulate_batch
+from .compiled import CompiledSystem, compile_rhs
+from .ensemble import EnsembleResult, solve_ivp_batch
 from .errors import RkarmError
 from .identify import identify, identify_joints
 from .ivp import OdeResult, solve_ivp
@@ -19,6 +21,8 @@ from .solver import Solver
 
 __all__ = [
     "BatchResult",
+    "CompiledSystem",
+    "EnsembleResult",
     "Method",
     "OdeResult",
     "RkarmError",
@@ -26,6 +30,7 @@ __all__ = [
     "Solver",
     "Trajectory",
     "__version__",
+    "compile_rhs",
     "control",
     "errors",
     "events",
@@ -39,5 +44,6 @@ __all__ = [
     "simulate",
     "simulate_batch",
     "solve_ivp",
+    "solve_ivp_batch",
     "systems",
 ]

@@ -113,6 +113,9 @@ class CoreSystem:
     ) -> CoreSystem: ...
     @staticmethod
     def tree_arm(tree: CoreRigidBodyTree, tau: NDArray[np.float64] | None = None) -> CoreSystem: ...
+    @staticmethod
+    def compiled(fun: int, n: int, params: list[float], jac: int | None = None) -> CoreSystem: ...
+    def with_params(self, params: list[float]) -> CoreSystem: ...
     @property
     def dim(self) -> int: ...
     def rhs(self, t: float, y: NDArray[np.float64]) -> NDArray[np.float64]: ...
@@ -405,6 +408,19 @@ def simulate_batch(
     threads: int = 0,
     progress: Callable[[int], object] | None = None,
 ) -> CoreBatch: ...
+def solve_ivp_batch(
+    method: CoreMethod,
+    systems: list[CoreSystem],
+    t0: float,
+    t1: float,
+    y0: NDArray[np.float64],
+    h: float | None = None,
+    adaptive: tuple[Any, ...] | None = None,
+    t_eval: NDArray[np.float64] | None = None,
+    threads: int = 0,
+    progress: Callable[[int], object] | None = None,
+    second_derivative: str = "exact",
+) -> dict[str, Any]: ...
 
 @final
 class CoreBatch:

@@ -22,7 +22,7 @@ import math
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -256,10 +256,11 @@ def simulate_batch(
     adaptive = None if step is not None else adaptive_spec(rtol, atol, 3 * n)
     te = None if t_eval is None else np.ascontiguousarray(t_eval, dtype=np.float64)
     t0, t1 = first.t_span
-    call = _with_progress if progress else _plain_call
     try:
-        raw = call(
-            len(runs), lambda cb: _core.simulate_batch(m._core, loops, t0, t1, u0, step, adaptive, te, n_threads, cb)
+        raw = run_with_progress(
+            len(runs),
+            lambda cb: _core.simulate_batch(m._core, loops, t0, t1, u0, step, adaptive, te, n_threads, cb),
+            progress,
         )
     except Interrupted as exc:
         partial = _result(exc.partial, n, runs) if isinstance(exc.partial, _core.CoreBatch) else None
@@ -315,14 +316,14 @@ def _gain_table(values: list[Any], n: int) -> NDArray[np.float64] | None:
     return a if np.isfinite(a).all() else None
 
 
-_Batch = Callable[[Callable[[int], object] | None], _core.CoreBatch]
+_R = TypeVar("_R")
 
 
-def _plain_call(total: int, run: _Batch) -> _core.CoreBatch:
-    return run(None)
-
-
-def _with_progress(total: int, run: _Batch) -> _core.CoreBatch:
+def run_with_progress(total: int, run: Callable[[Callable[[int], object] | None], _R], progress: bool) -> _R:
+    """``run(callback)``: with ``progress``, a rich progress bar of ``total`` runs that the core's batch
+    updates through ``callback(done)``; without, ``run(None)``. Shared by every batch of the core."""
+    if not progress:
+        return run(None)
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     rate = TextColumn("{task.fields[rate]}")

@@ -16,6 +16,7 @@ import os
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from types import FunctionType
 from typing import Any
 
 import numpy as np
@@ -25,6 +26,7 @@ from . import _checks as checks
 from . import _core
 from ._checks import shown
 from ._raw import RawSolution
+from .compiled import JAC_SIGNATURE, CompiledSystem, is_compiled_function
 from .errors import InvalidArgumentError, NotSupportedError, ShapeError
 from .events import LinearEvent
 from .methods import Method
@@ -363,10 +365,16 @@ def solve_ivp(
 
     Parameters
     ----------
-    fun : callable ``fun(t, y, *args) -> array (n,)``, or a built-in system
+    fun : callable ``fun(t, y, *args) -> array (n,)``, a built-in system, or a compiled function
         A built-in system (``rkarm.systems``) is integrated entirely in Rust:
         the adaptive loop, the dense output and the event search make no
         Python call per step (Python event functions are still called).
+        So is a compiled right-hand side (``rkarm.compile_rhs``, a
+        ``rkarm.CompiledSystem``, or a bare numba ``@cfunc``,
+        ``scipy.LowLevelCallable``, ctypes or cffi function of the C signature
+        ``void f(double t, const double *y, double *dydt, const double *p)``);
+        its ``args`` are its parameters p, flattened and joined
+        (docs/compiled.md).
     t_span : (t0, t1)
         Interval of integration; t1 < t0 integrates backwards.
     y0 : array_like, shape (n,)
@@ -465,6 +473,7 @@ def solve_ivp(
     if args is not None and not isinstance(args, tuple):
         args = tuple(args) if isinstance(args, list) else (args,)
     te = None if t_eval is None else _as_times(t_eval)
+    fun, args, jac = _compiled(fun, y, t0, args, jac)
     target = _target(fun, vectorized)
 
     if h is not None:
@@ -514,6 +523,33 @@ def solve_ivp(
         limit,
     )
     return _result(raw, m, None)
+
+
+def _compiled(
+    fun: Any, y0: NDArray[np.float64], t0: float, args: tuple[Any, ...] | None, jac: Any
+) -> tuple[Any, Any, Any]:
+    """A compiled right-hand side as the :class:`~rkarm.compiled.CompiledSystem` to run (a bare compiled
+    function is wrapped, of dimension len(y0); ``args`` become its parameters p, flattened and joined; a
+    compiled ``jac`` goes with it), with the args and jac left for the core (None); anything else unchanged."""
+    if type(fun) is FunctionType or (isinstance(fun, BuiltinSystem) and not isinstance(fun, CompiledSystem)):
+        return fun, args, jac  # the common cases, first
+    bare = is_compiled_function(fun)
+    if not (bare or isinstance(fun, CompiledSystem)):
+        return fun, args, jac
+    if jac is not None and not is_compiled_function(jac):
+        raise InvalidArgumentError(
+            "jac: a compiled fun takes a compiled Jacobian (rkarm.compile_rhs(fun, n, jac=...), or a compiled "
+            f"function of the signature {JAC_SIGNATURE}), not a Python callable"
+        )
+    params = None if not args else np.concatenate([np.ravel(np.asarray(a, dtype=np.float64)) for a in args])
+    if bare:
+        system = CompiledSystem(fun, y0.size, params, jac=jac)
+    elif jac is not None:
+        raise InvalidArgumentError("jac: give a CompiledSystem its Jacobian when it is made (jac=...), not here")
+    else:
+        system = fun if params is None else fun.with_params(params)
+    system.check_call(t0, y0)
+    return system, None, None
 
 
 def _target(fun: Callable[..., ArrayLike] | BuiltinSystem, vectorized: bool) -> Any:

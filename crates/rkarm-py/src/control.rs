@@ -6,6 +6,7 @@
 use crate::arms::{with_arm_loop, AnyArm, ArmLoop};
 use crate::errors::{guarded, interrupted_error, rkarm_error, to_py, Throttle};
 use crate::methods::CoreMethod;
+use crate::polling::{run_polled, Polled};
 use crate::solve::{controller_from, late_signal, poll_signals, states};
 use crate::systems::{Builtin, CoreSystem};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
@@ -20,7 +21,7 @@ use rkarm_core::integrate::adaptive::AdaptiveOptions;
 use rkarm_core::integrate::driver::Status;
 use rkarm_core::models::ArmModel;
 use std::collections::HashMap;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize};
 
 /// An arm (any core arm model with a Python class: `crate::arms`) under a
 /// controller. State [x, theta, theta'] (3n). The gains are named per law
@@ -31,7 +32,7 @@ pub struct CoreClosedLoop {
 }
 
 /// (rtol, atol, (safety, beta, fac_min, fac_max), first_step, max_step, max_steps)
-type AdaptiveSpec = (f64, Vec<f64>, (f64, f64, f64, f64), Option<f64>, f64, u64);
+pub(crate) type AdaptiveSpec = (f64, Vec<f64>, (f64, f64, f64, f64), Option<f64>, f64, u64);
 
 /// The control laws as Python reads them: name -> (formula, ((gain, rule, zero if absent, meaning), ...)),
 /// the rule "finite" or "nonnegative".
@@ -411,46 +412,10 @@ fn run_batch<'py, M: ArmModel>(
     let u0s: Vec<Vec<f64>> = u0.as_array().rows().into_iter().map(|r| r.to_vec()).collect();
     let scheme = method.scheme.clone();
     let (abort, done) = (AtomicBool::new(false), AtomicUsize::new(0));
-    let mut interrupt: Option<PyErr> = None;
-    let mut callback_error: Option<PyErr> = None;
     let opts = BatchOptions { span: (t0, t1), stepping: &stepping, t_eval: ts.as_deref(), threads };
     let progress: Option<Py<PyAny>> = progress.map(Bound::unbind);
-    let result = py.detach(|| {
-        std::thread::scope(|s| {
-            // the worker says when it is done, so a short batch returns at once (not at the next poll)
-            let (finished, wait) = std::sync::mpsc::channel::<()>();
-            let (scheme, systems, u0s, opts, abort_flag, done_count) = (&scheme, &systems, &u0s, &opts, &abort, &done);
-            let worker = s.spawn(move || {
-                let out = rkarm_core::control::simulate_batch(scheme, systems, u0s, opts, abort_flag, done_count);
-                let _ = finished.send(());
-                out
-            });
-            while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) =
-                wait.recv_timeout(std::time::Duration::from_millis(50))
-            {
-                Python::attach(|py| {
-                    if interrupt.is_none() {
-                        if let Err(e) = py.check_signals() {
-                            interrupt = Some(e);
-                            abort.store(true, Ordering::Relaxed);
-                        }
-                    }
-                    if let (Some(cb), None, None) = (&progress, &callback_error, &interrupt) {
-                        if let Err(e) = cb.bind(py).call1((done.load(Ordering::Relaxed),)) {
-                            // Ctrl-C while the callback ran is an interrupt like any other (the
-                            // finished runs are kept); another exception stops the batch and is raised
-                            if e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
-                                interrupt = Some(e);
-                            } else {
-                                callback_error = Some(e);
-                            }
-                            abort.store(true, Ordering::Relaxed);
-                        }
-                    }
-                });
-            }
-            worker.join().unwrap_or_else(|_| Err(rkarm_core::CoreError::invalid("batch", "a worker panicked")))
-        })
+    let (result, Polled { interrupt, callback_error }) = run_polled(py, progress, &abort, &done, || {
+        rkarm_core::control::simulate_batch(&scheme, &systems, &u0s, &opts, &abort, &done)
     });
     let runs = result.map_err(|e| to_py(py, e))?;
     if let Some(e) = callback_error {
@@ -465,7 +430,7 @@ fn run_batch<'py, M: ArmModel>(
     Ok(d)
 }
 
-fn stepping_from(py: Python<'_>, h: Option<f64>, adaptive: Option<AdaptiveSpec>) -> PyResult<Stepping> {
+pub(crate) fn stepping_from(py: Python<'_>, h: Option<f64>, adaptive: Option<AdaptiveSpec>) -> PyResult<Stepping> {
     match (h, adaptive) {
         (Some(h), None) => Ok(Stepping::Fixed { h }),
         (None, Some((rtol, atol, ctrl, first_step, max_step, max_steps))) => {

@@ -5,9 +5,11 @@
 mod analysis;
 mod arms;
 mod control;
+mod ensemble;
 mod errors;
 mod methods;
 mod models;
+mod polling;
 mod solve;
 mod solver;
 mod systems;
@@ -37,6 +39,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(methods::method_from_parts, m)?)?;
     m.add_function(wrap_pyfunction!(solve::solve_fixed, m)?)?;
     m.add_function(wrap_pyfunction!(solve::solve_adaptive, m)?)?;
+    m.add_function(wrap_pyfunction!(ensemble::solve_ivp_batch, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::rooted_trees, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::exact_residuals, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::exact_order, m)?)?;

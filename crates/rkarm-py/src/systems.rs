@@ -20,6 +20,8 @@ pub enum Builtin {
     FreeTree(Box<rkarm_core::models::FreeModel<rkarm_core::models::RigidBodyTree>>),
     /// An arm under a controller, state [x, theta, theta'] (`rkarm.control`).
     ClosedLoop(Box<crate::arms::ArmLoop>),
+    /// A user's right-hand side behind a C function pointer (`rkarm.CompiledSystem`).
+    Compiled(rkarm_core::integrate::compiled::CompiledSystem),
 }
 
 impl OdeSystem for Builtin {
@@ -31,6 +33,7 @@ impl OdeSystem for Builtin {
             Builtin::PlanarArm(s) => s.dim(),
             Builtin::FreeTree(s) => s.dim(),
             Builtin::ClosedLoop(s) => s.dim(),
+            Builtin::Compiled(s) => s.dim(),
         }
     }
     fn second_derivative(&mut self, t: f64, y: &[f64], f: &[f64], out: &mut [f64]) -> rkarm_core::Result<bool> {
@@ -38,6 +41,7 @@ impl OdeSystem for Builtin {
             Builtin::Linear(s) => s.second_derivative(t, y, f, out),
             Builtin::PlanarArm(s) => s.second_derivative(t, y, f, out),
             Builtin::FreeTree(s) => s.second_derivative(t, y, f, out),
+            Builtin::Compiled(s) => s.second_derivative(t, y, f, out),
             _ => Ok(false),
         }
     }
@@ -50,6 +54,7 @@ impl OdeSystem for Builtin {
             Builtin::PlanarArm(s) => s.rhs(t, y, f),
             Builtin::FreeTree(s) => s.rhs(t, y, f),
             Builtin::ClosedLoop(s) => s.rhs(t, y, f),
+            Builtin::Compiled(s) => s.rhs(t, y, f),
         }
     }
 }
@@ -66,6 +71,7 @@ macro_rules! with_concrete_system {
             $crate::systems::Builtin::Kepler($s) => $run,
             $crate::systems::Builtin::ThreeBody($s) => $run,
             $crate::systems::Builtin::Linear($s) => $run,
+            $crate::systems::Builtin::Compiled($s) => $run,
             $s => $run,
         }
     };
@@ -139,6 +145,36 @@ impl CoreSystem {
             let inner = rkarm_core::models::FreeModel::new(tree.tree.clone(), tau).map_err(|e| to_py(py, e))?;
             Ok(CoreSystem { inner: Builtin::FreeTree(Box::new(inner)) })
         })
+    }
+    /// y' = fun(t, y; p) through the C function at address `fun` (and its
+    /// Jacobian at `jac`), of the signatures `rkarm_core::integrate::compiled`
+    /// documents. Not safe on its own: `rkarm.CompiledSystem` checks the
+    /// signature of what it takes the addresses from, and keeps it alive.
+    #[staticmethod]
+    #[pyo3(signature = (fun, n, params, jac = None))]
+    fn compiled(py: Python<'_>, fun: usize, n: usize, params: Vec<f64>, jac: Option<usize>) -> PyResult<Self> {
+        use rkarm_core::integrate::compiled::{CompiledSystem, JacobianFn, RhsFn};
+        if fun == 0 || jac == Some(0) {
+            return Err(rkarm_error(py, "InvalidArgumentError", "a compiled function's address is 0 (NULL)".into()));
+        }
+        // SAFETY: the caller (rkarm.CompiledSystem) took both addresses from function
+        // objects whose C signatures it checked, and keeps them alive with this system
+        let inner = unsafe {
+            let fun: RhsFn = std::mem::transmute::<usize, RhsFn>(fun);
+            let jac: Option<JacobianFn> = jac.map(|j| std::mem::transmute::<usize, JacobianFn>(j));
+            CompiledSystem::new(fun, n, params, jac)
+        }
+        .map_err(|e| to_py(py, e))?;
+        Ok(CoreSystem { inner: Builtin::Compiled(inner) })
+    }
+    /// The same compiled functions with the parameters `params`.
+    fn with_params(&self, py: Python<'_>, params: Vec<f64>) -> PyResult<Self> {
+        match &self.inner {
+            Builtin::Compiled(c) => {
+                Ok(CoreSystem { inner: Builtin::Compiled(c.with_params(params).map_err(|e| to_py(py, e))?) })
+            }
+            _ => Err(rkarm_error(py, "InvalidArgumentError", "only a compiled system takes parameters".into())),
+        }
     }
     #[getter]
     fn dim(&self) -> usize {

@@ -95,16 +95,7 @@ pub fn simulate_batch<M: ArmModel>(
             .collect();
         chunks.into_iter().flatten().collect()
     };
-    let results = if opts.threads == 0 {
-        work()
-    } else {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(opts.threads)
-            .build()
-            .map_err(|e| CoreError::invalid("threads", e.to_string()))?;
-        pool.install(work)
-    };
-    results.into_iter().collect()
+    crate::integrate::ensemble::in_pool(opts.threads, work)?.into_iter().collect()
 }
 
 fn one_run<M: ArmModel>(

@@ -5,7 +5,7 @@
 
 use super::closed_loop::{ClosedLoop, StepOutputs};
 use crate::error::{CoreError, Result};
-use crate::integrate::adaptive::{integrate_adaptive, AdaptiveOptions, NoEvents};
+use crate::integrate::adaptive::{integrate_adaptive, NoEvents};
 use crate::integrate::driver::{
     integrate_fixed, interrupted_message, output_too_large, FixedGrid, FixedOptions, Output, Status,
     DEFAULT_MAX_OUTPUT_BYTES,
@@ -16,12 +16,7 @@ use crate::integrate::system::OdeSystem;
 use crate::models::ArmModel;
 use crate::with_stepper;
 
-/// Fixed steps of h, or error control.
-#[derive(Debug, Clone)]
-pub enum Stepping {
-    Fixed { h: f64 },
-    Adaptive(Box<AdaptiveOptions>),
-}
+pub use crate::integrate::ensemble::Stepping;
 
 /// A recorded closed-loop run. Time-major: `u[k*3n..(k+1)*3n]` is
 /// [x, theta, theta'] at `t[k]`; `tau`, `tau_hat`, `ddtheta`, `reference` have n per time.

@@ -1,0 +1,339 @@
+"""Compiled right-hand sides (rkarm.compile_rhs, rkarm.CompiledSystem) and ensembles (rkarm.solve_ivp_batch).
+
+References: the built-in ThreeBody and Kepler systems (the same formulas in Rust), SciPy's DOP853 with the
+same Python function at tight tolerance, closed forms (exponential decay), and each run of an ensemble
+against the same run alone through rkarm.solve_ivp.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import fractions
+import os
+import pickle
+import signal
+import threading
+import time
+
+import numpy as np
+import pytest
+import scipy
+import scipy.integrate
+
+import rkarm
+from rkarm.errors import Interrupted, InvalidArgumentError, NotSupportedError, RkarmError, ShapeError
+
+numba = pytest.importorskip("numba")  # declared in the test extra; absent only where rkarm[numba] is not
+
+MU = 0.012277471
+Y0 = rkarm.systems.ARENSTORF_Y0
+PERIOD = rkarm.systems.ARENSTORF_PERIOD
+TIGHT = {"method": "DOP853", "rtol": 1e-10, "atol": 1e-10}
+
+
+def three_body(t, y, dydt, p):
+    """The restricted three-body problem as crates/rkarm-core's ThreeBody writes it, p = [mu]."""
+    mu = p[0]
+    mu1 = 1.0 - mu
+    r1 = (y[0] + mu) * (y[0] + mu) + y[1] * y[1]
+    r2 = (y[0] - mu1) * (y[0] - mu1) + y[1] * y[1]
+    d1 = r1 * np.sqrt(r1)
+    d2 = r2 * np.sqrt(r2)
+    dydt[0] = y[2]
+    dydt[1] = y[3]
+    dydt[2] = y[0] + 2.0 * y[3] - mu1 * (y[0] + mu) / d1 - mu * (y[0] - mu1) / d2
+    dydt[3] = y[1] - 2.0 * y[2] - mu1 * y[1] / d1 - mu * y[1] / d2
+
+
+three_body_jit = numba.njit(three_body)  # what a compiled function calls must be compiled too
+
+
+def three_body_returning(t, y, p):
+    out = np.empty(4)
+    three_body_jit(t, y, out, p)
+    return out
+
+
+def decay(t, y, p):
+    return -p[0] * y
+
+
+@pytest.fixture(scope="module")
+def arenstorf() -> rkarm.CompiledSystem:
+    return rkarm.compile_rhs(three_body, n=4, params=[MU])
+
+
+def test_compiled_three_body_runs_as_the_builtin_does(arenstorf: rkarm.CompiledSystem) -> None:
+    builtin = rkarm.solve_ivp(rkarm.systems.ThreeBody(MU), (0.0, PERIOD), Y0, **TIGHT)
+    compiled = rkarm.solve_ivp(arenstorf, (0.0, PERIOD), Y0, **TIGHT)
+    # the same formula in numba and in Rust: the same steps, the states equal to rounding
+    assert compiled.nfev == builtin.nfev and compiled.t.shape == builtin.t.shape
+    assert np.abs(compiled.y - builtin.y).max() < 1e-9
+    assert np.abs(compiled.y[:, -1] - Y0).max() < 1e-5  # the orbit closes after one period
+    returning = rkarm.compile_rhs(three_body_returning, n=4, params=[MU])
+    assert not returning._source[3]  # three arguments: the returning form
+    again = rkarm.solve_ivp(returning, (0.0, PERIOD), Y0, **TIGHT)
+    assert np.array_equal(again.y, compiled.y)
+
+
+def test_compiled_agrees_with_scipy_on_the_python_function(arenstorf: rkarm.CompiledSystem) -> None:
+    # the same Python function under SciPy (args=(p,)), at tight tolerance, as the independent reference
+    mu = 0.02
+    ref = scipy.integrate.solve_ivp(
+        three_body_returning, (0.0, 2.0), Y0, method="DOP853", rtol=1e-13, atol=1e-13, args=(np.array([mu]),)
+    )
+    # the parameters through solve_ivp's args (SciPy's way), and through with_params
+    for res in (
+        rkarm.solve_ivp(arenstorf, (0.0, 2.0), Y0, args=(mu,), method="DOP853", rtol=1e-12, atol=1e-12),
+        rkarm.solve_ivp(arenstorf.with_params([mu]), (0.0, 2.0), Y0, method="DOP853", rtol=1e-12, atol=1e-12),
+    ):
+        assert np.abs(res.y[:, -1] - ref.y[:, -1]).max() < 1e-8
+    assert arenstorf.params.tolist() == [MU]  # with_params made a new system
+    with pytest.raises(ShapeError, match="compiled for 1 parameters"):
+        arenstorf.with_params([0.1, 0.2])
+
+
+def _sig() -> object:
+    t = numba.types
+    return t.void(t.float64, t.CPointer(t.float64), t.CPointer(t.float64), t.CPointer(t.float64))
+
+
+@pytest.fixture(scope="module")
+def hand_made() -> object:
+    @numba.cfunc(_sig())
+    def f(t, y, dydt, p):  # pragma: no cover (compiled)
+        dydt[0] = -p[0] * y[0]
+
+    return f
+
+
+def _ctypes_decay() -> object:
+    proto = ctypes.CFUNCTYPE(None, ctypes.c_double, *[ctypes.POINTER(ctypes.c_double)] * 3)
+
+    @proto
+    def f(t, y, dydt, p):
+        dydt[0] = -p[0] * y[0]
+
+    return f
+
+
+def test_every_door_takes_a_compiled_function(hand_made: object) -> None:
+    """A numba cfunc, a LowLevelCallable, a ctypes callback and a cffi callback: y' = -p y, closed form."""
+    cffi = pytest.importorskip("cffi")
+    ffi = cffi.FFI()
+
+    @ffi.callback("void(double, const double *, double *, const double *)")
+    def with_cffi(t, y, dydt, p):
+        dydt[0] = -p[0] * y[0]
+
+    doors = {
+        "numba": hand_made,
+        "LowLevelCallable": scipy.LowLevelCallable(hand_made.ctypes),
+        "ctypes": _ctypes_decay(),
+        "cffi": with_cffi,
+    }
+    for name, fun in doors.items():
+        res = rkarm.solve_ivp(fun, (0.0, 1.0), [1.0], args=(3.0,), method="DOP853", rtol=1e-12, atol=1e-14)
+        assert abs(res.y[0, -1] - np.exp(-3.0)) < 1e-11, name
+        system = rkarm.CompiledSystem(fun, 1, [3.0])
+        assert abs(system(0.0, [2.0])[0] + 6.0) < 1e-15, name
+
+
+def test_wrong_signatures_are_named() -> None:
+    t = numba.types
+
+    @numba.cfunc(t.float64(t.float64, t.CPointer(t.float64)))
+    def scalar(x, y):  # pragma: no cover (compiled)
+        return x
+
+    with pytest.raises(InvalidArgumentError, match=r"signature .*float64.*rkarm calls void fun\(double t"):
+        rkarm.solve_ivp(scalar, (0.0, 1.0), [1.0])
+    bare = ctypes.CFUNCTYPE(None, ctypes.c_double)(lambda x: None)
+    with pytest.raises(InvalidArgumentError, match="c_double"):
+        rkarm.CompiledSystem(bare, 1)
+    lib = ctypes.CDLL(None)
+    with pytest.raises(InvalidArgumentError, match="without argtypes"):
+        rkarm.CompiledSystem(lib.printf, 1)
+    with pytest.raises(InvalidArgumentError, match="compile_rhs"):
+        rkarm.CompiledSystem(lambda t, y: y, 1)
+    with pytest.raises(InvalidArgumentError, match="params"):
+        rkarm.compile_rhs(decay, 1, [np.nan])
+
+
+def test_numba_errors_and_wrong_shapes_are_reported() -> None:
+    def not_numba(t, y, p):
+        return fractions.Fraction(1, 3) * y
+
+    with pytest.raises(InvalidArgumentError, match="numba could not compile 'not_numba'"):
+        rkarm.compile_rhs(not_numba, 1)
+
+    def too_short(t, y, p):
+        return y[:1]
+
+    rhs = rkarm.compile_rhs(too_short, 2)
+    with pytest.raises(ShapeError, match=r"returned shape \(1,\); it must return \(2,\)"):
+        rkarm.solve_ivp(rhs, (0.0, 1.0), [1.0, 2.0])
+    with pytest.raises(ShapeError, match="y0 has 3 components but the compiled system has n = 2"):
+        rkarm.solve_ivp(rkarm.compile_rhs(decay, 2, [1.0]), (0.0, 1.0), [1.0, 2.0, 3.0])
+
+
+def test_nan_written_by_a_compiled_function_stops_the_run_with_the_component_named() -> None:
+    def root(t, y, dydt, p):
+        dydt[0] = np.sqrt(p[0] - t)
+
+    rhs = rkarm.compile_rhs(root, 1, [1.0])
+    fixed = rkarm.solve_ivp(rhs, (0.0, 2.0), [0.0], method="RK4", h=0.1)
+    assert fixed.status == -1 and "wrote NaN into component 0" in fixed.message
+    assert abs(fixed.t[-1] - 1.0) < 1e-12  # what was computed before is kept
+    with pytest.raises(RkarmError, match="wrote NaN into component 0") as info:
+        rkarm.solve_ivp(rhs, (0.0, 2.0), [0.0], method="DOP853")
+    part = info.value.partial
+    assert part["t"][-1] <= 1.0 and part["status"] == -1
+
+
+def test_a_compiled_jacobian_gives_the_limiting_formulas_their_order() -> None:
+    # y' = A y through a compiled f and jac, against the built-in LinearSystem with its exact y'' = A f
+    a = np.array([[0.0, 1.0], [-4.0, -0.3]])
+
+    def linear(t, y, p):
+        return np.array([p[0] * y[0] + p[1] * y[1], p[2] * y[0] + p[3] * y[1]])
+
+    def jac(t, y, p):
+        return np.array([[p[0], p[1]], [p[2], p[3]]])
+
+    rhs = rkarm.compile_rhs(linear, 2, a.ravel(), jac=jac)
+    builtin = rkarm.systems.LinearSystem(a)
+    for name in ("LF5", "LF7"):
+        ours = rkarm.solve_ivp(rhs, (0.0, 2.0), [1.0, 0.0], method=name, h=0.05)
+        ref = rkarm.solve_ivp(builtin, (0.0, 2.0), [1.0, 0.0], method=name, h=0.05)
+        assert ours.extra["n_second_derivatives"] > 0
+        assert np.abs(ours.y - ref.y).max() < 1e-12, name
+    no_jac = rkarm.compile_rhs(linear, 2, a.ravel())
+    refused = rkarm.solve_ivp(no_jac, (0.0, 2.0), [1.0, 0.0], method="LF5", h=0.05)
+    assert refused.status == -1 and "no exact y''" in refused.message
+
+
+def test_the_gil_is_released_while_compiled_code_runs(arenstorf: rkarm.CompiledSystem) -> None:
+    # with the GIL held by the run, this thread could not count while it lasts
+    done = threading.Event()
+
+    def run() -> None:
+        rkarm.solve_ivp(arenstorf, (0.0, 200 * PERIOD), Y0, method="DOP853", rtol=1e-12, atol=1e-12)
+        done.set()
+
+    worker = threading.Thread(target=run)
+    worker.start()
+    time.sleep(0.02)
+    counted = 0
+    while not done.is_set():
+        counted += 1
+    worker.join()
+    assert counted > 10_000
+
+
+def test_a_compiled_system_from_python_pickles_and_one_from_a_pointer_says_why_not(
+    arenstorf: rkarm.CompiledSystem, hand_made: object
+) -> None:
+    again = pickle.loads(pickle.dumps(arenstorf.with_params([0.02])))
+    assert again.params.tolist() == [0.02]
+    assert np.array_equal(again(0.0, Y0), arenstorf.with_params([0.02])(0.0, Y0))
+    with pytest.raises(NotSupportedError, match="compile_rhs"):
+        pickle.dumps(rkarm.CompiledSystem(hand_made, 1))
+
+
+def test_compile_rhs_without_numba_says_how_to_get_it(monkeypatch: pytest.MonkeyPatch) -> None:
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_numba(name: str, *args: object, **kwargs: object) -> object:
+        if name == "numba":
+            raise ImportError("no numba here")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_numba)
+    with pytest.raises(NotSupportedError, match=r"rkarm\[numba\]"):
+        rkarm.compile_rhs(decay, 1)
+
+
+# ensembles
+
+
+def _perturbed(count: int, seed: int = 1) -> np.ndarray:
+    return Y0 + np.random.default_rng(seed).normal(0.0, 1e-4, (count, 4))
+
+
+@pytest.mark.parametrize("stepping", [dict(TIGHT), {"method": "RK4", "h": 1e-3}])
+def test_every_run_of_an_ensemble_is_the_run_alone(arenstorf: rkarm.CompiledSystem, stepping: dict) -> None:
+    starts = _perturbed(7)
+    ts = np.linspace(0.0, 3.0, 5)
+    for system in (arenstorf, rkarm.systems.ThreeBody(MU)):
+        ens = rkarm.solve_ivp_batch(system, (0.0, 3.0), starts, t_eval=ts, threads=2, **stepping)
+        assert len(ens) == 7 and ens.y.shape == (7, 4, 5) and np.array_equal(ens.t, ts)
+        assert ens.success.all()
+        for k, y0 in enumerate(starts):
+            alone = rkarm.solve_ivp(system, (0.0, 3.0), y0, t_eval=ts, **stepping)
+            assert np.array_equal(ens.y[k], alone.y)
+            assert np.array_equal(ens.y_end[k], alone.y[:, -1])
+            assert ens.nfev[k] == alone.nfev and ens[k].naccept == alone.naccept
+        # without t_eval only the end states, the same
+        ends = rkarm.solve_ivp_batch(system, (0.0, 3.0), starts, **stepping)
+        assert ends.y is None and np.array_equal(ends.y_end, ens.y_end) and (ends.t_end == 3.0).all()
+
+
+def test_one_compiled_function_serves_a_parameter_sweep(arenstorf: rkarm.CompiledSystem) -> None:
+    mus = np.array([[0.01], [MU], [0.03]])
+    ens = rkarm.solve_ivp_batch(arenstorf, (0.0, 2.0), Y0, params=mus, **TIGHT)
+    for k, mu in enumerate(mus[:, 0]):
+        alone = rkarm.solve_ivp(rkarm.systems.ThreeBody(mu), (0.0, 2.0), Y0, **TIGHT)
+        assert np.abs(ens.y_end[k] - alone.y[:, -1]).max() < 1e-9
+    # built-in systems vary through a list of systems
+    listed = rkarm.solve_ivp_batch([rkarm.systems.ThreeBody(mu) for mu in mus[:, 0]], (0.0, 2.0), Y0, **TIGHT)
+    assert np.abs(listed.y_end - ens.y_end).max() < 1e-9
+    with pytest.raises(InvalidArgumentError, match="only a compiled system takes parameters"):
+        rkarm.solve_ivp_batch(rkarm.systems.ThreeBody(), (0.0, 2.0), Y0, params=mus)
+    with pytest.raises(ShapeError, match=r"3 systems .* for 2 initial states"):
+        rkarm.solve_ivp_batch(arenstorf, (0.0, 2.0), _perturbed(2), params=mus)
+
+
+def test_a_failing_run_has_its_status_and_the_others_go_on() -> None:
+    def root(t, y, dydt, p):
+        dydt[0] = np.sqrt(p[0] - t)
+
+    rhs = rkarm.compile_rhs(root, 1, [3.0])
+    ens = rkarm.solve_ivp_batch(rhs, (0.0, 2.0), [0.0], params=[[3.0], [1.0], [5.0]], method="RK4", h=0.01)
+    assert ens.status.tolist() == [0, -1, 0]
+    assert "wrote NaN into component 0" in ens.message[1]
+    assert ens.t_end[1] < 1.0 < ens.t_end[0]
+    exact = [2 / 3 * (p**1.5 - (p - 2.0) ** 1.5) for p in (3.0, 5.0)]  # y(2) = integral of sqrt(p - t)
+    assert abs(ens.y_end[0, 0] - exact[0]) < 1e-8 and abs(ens.y_end[2, 0] - exact[1]) < 1e-8
+    with pytest.raises(InvalidArgumentError, match="run 1, component 0 is nan"):
+        rkarm.solve_ivp_batch(rhs, (0.0, 1.0), [[0.0], [np.nan]])
+
+
+def test_python_functions_are_refused_with_the_way_out() -> None:
+    with pytest.raises(InvalidArgumentError, match=r"compile it with rkarm.compile_rhs"):
+        rkarm.solve_ivp_batch(lambda t, y: -y, (0.0, 1.0), [1.0])
+
+
+LONG = {"method": "DOP853", "rtol": 1e-12, "atol": 1e-12}
+
+
+def test_ctrl_c_keeps_the_finished_runs(arenstorf: rkarm.CompiledSystem) -> None:
+    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(Interrupted) as info:
+            rkarm.solve_ivp_batch(arenstorf, (0.0, 20 * PERIOD), _perturbed(400), threads=1, **LONG)
+    finally:
+        timer.cancel()
+    part = info.value.partial
+    assert isinstance(part, rkarm.EnsembleResult) and len(part) == 400
+    assert np.any(part.status == -2)
+    finished = np.flatnonzero(part.status == 0)
+    assert finished.size > 0  # a run takes about 10 ms: some finished in the half second
+    for k in finished[:2]:
+        alone = rkarm.solve_ivp(
+            arenstorf, (0.0, 20 * PERIOD), _perturbed(400)[k], method="DOP853", rtol=1e-12, atol=1e-12
+        )
+        assert np.array_equal(part.y_end[k], alone.y[:, -1])

@@ -11,8 +11,10 @@ and within 1.5x of the built-in ``ThreeBody``):
 - SciPy: ``scipy.integrate.solve_ivp(f, ..., method="DOP853", args=(p,))``,
   f the plain Python function ``three_body(t, y, p)``;
 - rkarm, compiled: ``rkarm.compile_rhs`` of that same function (it returns a
-  new array, so numba allocates one per call), and of the same formula
-  written in place (``three_body_inplace(t, y, dydt, p)``, no allocation);
+  new array, so numba allocates one per call), of the same formula returning
+  a tuple (``three_body_tuple``: SciPy takes it too, and numba makes no array),
+  and written in place (``three_body_inplace(t, y, dydt, p)``); SciPy is
+  timed on the array and on the tuple form;
 - rkarm, built-in: ``rkarm.systems.ThreeBody``, the same formula in Rust.
 
 The final errors against the initial state (the orbit is periodic) are
@@ -73,6 +75,22 @@ def three_body(t: float, y: np.ndarray, p: np.ndarray) -> np.ndarray:
     )
 
 
+def three_body_tuple(t: float, y: np.ndarray, p: np.ndarray) -> tuple[float, float, float, float]:
+    """The same formula, returning a tuple (SciPy takes it as it takes an array; numba makes no array)."""
+    mu = p[0]
+    mu1 = 1.0 - mu
+    r1 = (y[0] + mu) * (y[0] + mu) + y[1] * y[1]
+    r2 = (y[0] - mu1) * (y[0] - mu1) + y[1] * y[1]
+    d1 = r1 * np.sqrt(r1)
+    d2 = r2 * np.sqrt(r2)
+    return (
+        y[2],
+        y[3],
+        y[0] + 2.0 * y[3] - mu1 * (y[0] + mu) / d1 - mu * (y[0] - mu1) / d2,
+        y[1] - 2.0 * y[2] - mu1 * y[1] / d1 - mu * y[1] / d2,
+    )
+
+
 def three_body_inplace(t: float, y: np.ndarray, dydt: np.ndarray, p: np.ndarray) -> None:
     """The same formula, written into dydt."""
     mu = p[0]
@@ -110,33 +128,32 @@ def best(run: Callable[[], Any], repeats: int, budget: float = 0.3) -> tuple[flo
 def single_runs(repeats: int) -> dict[str, float]:
     p = np.array([MU])
     span = (0.0, ARENSTORF_PERIOD)
-    returning = rkarm.compile_rhs(three_body, 4, p)
-    inplace = rkarm.compile_rhs(three_body_inplace, 4, p)
+    forms = {"returns an array": three_body, "returns a tuple": three_body_tuple, "in place": three_body_inplace}
+    compiled = {form: rkarm.compile_rhs(f, 4, p) for form, f in forms.items()}
+    rows: dict[str, Callable[[], np.ndarray]] = {}
+    for form in ("returns an array", "returns a tuple"):
+        rows[f"SciPy DOP853, Python f ({form})"] = lambda f=forms[form]: scipy.integrate.solve_ivp(
+            f, span, ARENSTORF_Y0, method="DOP853", args=(p,), **TOL
+        ).y[:, -1]
+    for form, system in compiled.items():
+        rows[f"rkarm DOP853, compiled f ({form})"] = lambda s=system: rkarm.solve_ivp(
+            s, span, ARENSTORF_Y0, method="DOP853", **TOL
+        ).y[:, -1]
     builtin = ThreeBody(MU)
-    rows: dict[str, Callable[[], np.ndarray]] = {
-        "SciPy DOP853, Python f": lambda: scipy.integrate.solve_ivp(
-            three_body, span, ARENSTORF_Y0, method="DOP853", args=(p,), **TOL
-        ).y[:, -1],
-        "rkarm DOP853, compiled f (returns an array)": lambda: rkarm.solve_ivp(
-            returning, span, ARENSTORF_Y0, method="DOP853", **TOL
-        ).y[:, -1],
-        "rkarm DOP853, compiled f (in place)": lambda: rkarm.solve_ivp(
-            inplace, span, ARENSTORF_Y0, method="DOP853", **TOL
-        ).y[:, -1],
-        "rkarm DOP853, built-in ThreeBody": lambda: rkarm.solve_ivp(
-            builtin, span, ARENSTORF_Y0, method="DOP853", **TOL
-        ).y[:, -1],
-    }
+    rows["rkarm DOP853, built-in ThreeBody"] = lambda: rkarm.solve_ivp(
+        builtin, span, ARENSTORF_Y0, method="DOP853", **TOL
+    ).y[:, -1]
     times = {}
     print("single run, Arenstorf over one period, DOP853 at rtol = atol = 1e-10")
-    print(f"{'':46} {'time':>11} {'error':>9}")
+    print(f"{'':50} {'time':>11} {'error':>9}")
     for name, run in rows.items():
         times[name], y_end = best(run, repeats if "SciPy" not in name else max(3, repeats // 2))
-        print(f"{name:46} {times[name] * 1e3:8.3f} ms {np.abs(y_end - ARENSTORF_Y0).max():9.2e}")
-    scipy_t = times["SciPy DOP853, Python f"]
+        print(f"{name:50} {times[name] * 1e3:8.3f} ms {np.abs(y_end - ARENSTORF_Y0).max():9.2e}")
     builtin_t = times["rkarm DOP853, built-in ThreeBody"]
-    for form in ("returns an array", "in place"):
+    for form in forms:
         t = times[f"rkarm DOP853, compiled f ({form})"]
+        # the in-place form does not run under SciPy: its Python twin is the array form
+        scipy_t = times[f"SciPy DOP853, Python f ({'returns an array' if form == 'in place' else form})"]
         print(
             f"compiled f ({form}): {scipy_t / t:6.1f}x SciPy (target >= {TARGET_SCIPY:.0f}x: "
             f"{'met' if scipy_t / t >= TARGET_SCIPY else 'NOT met'}), {t / builtin_t:4.2f}x the built-in's time "

@@ -76,6 +76,21 @@ def test_compiled_three_body_runs_as_the_builtin_does(arenstorf: rkarm.CompiledS
     assert np.array_equal(again.y, compiled.y)
 
 
+def test_every_returning_form_gives_the_same_numbers(arenstorf: rkarm.CompiledSystem) -> None:
+    def as_tuple(t, y, p):
+        out = np.empty(4)
+        three_body_jit(t, y, out, p)
+        return (out[0], out[1], out[2], out[3])
+
+    def mixed(t, y, p):  # an int among floats: stored through numpy
+        return (y[1], 0)
+
+    ref = rkarm.solve_ivp(arenstorf, (0.0, 1.0), Y0, **TIGHT)
+    again = rkarm.solve_ivp(rkarm.compile_rhs(as_tuple, 4, [MU]), (0.0, 1.0), Y0, **TIGHT)
+    assert np.array_equal(again.y, ref.y)
+    assert rkarm.compile_rhs(mixed, 2)(0.0, [1.0, 2.0]).tolist() == [2.0, 0.0]
+
+
 def test_compiled_agrees_with_scipy_on_the_python_function(arenstorf: rkarm.CompiledSystem) -> None:
     # the same Python function under SciPy (args=(p,)), at tight tolerance, as the independent reference
     mu = 0.02
@@ -337,3 +352,114 @@ def test_ctrl_c_keeps_the_finished_runs(arenstorf: rkarm.CompiledSystem) -> None
             arenstorf, (0.0, 20 * PERIOD), _perturbed(400)[k], method="DOP853", rtol=1e-12, atol=1e-12
         )
         assert np.array_equal(part.y_end[k], alone.y[:, -1])
+
+
+# compiled control laws in rkarm.simulate
+
+
+def pid_law(t, theta, dtheta, theta_d, dtheta_d, ddtheta_d, x, p):
+    return p[0] * (theta_d - theta) + p[1] * (dtheta_d - dtheta) + p[2] * x
+
+
+def pid_law_inplace(t, theta, dtheta, theta_d, dtheta_d, ddtheta_d, x, tau, p):
+    for i in range(theta.size):
+        tau[i] = p[0] * (theta_d[i] - theta[i]) + p[1] * (dtheta_d[i] - dtheta[i]) + p[2] * x[i]
+
+
+ARM = rkarm.models.PlanarChain([1.0, 1.0, 1.0], [2.0, 1.0, 1.0])
+TARGET = (np.pi / 2, 0.3, -0.2)
+THETA0 = [0.1, 0.2, 0.3]
+
+
+def test_a_compiled_law_runs_as_the_builtin_law_it_writes() -> None:
+    # the built-in PID (Rust) as the second implementation of the same law; both forms of the Python law
+    builtin = rkarm.simulate(
+        ARM, rkarm.control.PID(TARGET, kp=60.0, kd=20.0, ki=5.0), (0, 3), theta0=THETA0, method="RK4", h=0.005
+    )
+    for fun in (pid_law, pid_law_inplace):
+        law = rkarm.control.CompiledLaw(target=TARGET, fun=fun, params=(60.0, 20.0, 5.0))
+        ours = rkarm.simulate(ARM, law, (0, 3), theta0=THETA0, method="RK4", h=0.005)
+        assert ours.status == 0 and law.law == "compiled"
+        assert np.abs(ours.theta - builtin.theta).max() < 1e-11
+        assert np.abs(ours.tau - builtin.tau).max() < 1e-8 * np.abs(builtin.tau).max()
+    # a quintic path and a torque limit apply to it as to every law
+    path = rkarm.control.Quintic(duration=2.0, start=THETA0)
+    limited = {"path": path, "torque_limit": 80.0}
+    ours = rkarm.simulate(
+        ARM,
+        rkarm.control.CompiledLaw(target=TARGET, fun=pid_law, params=(60.0, 20.0, 5.0), **limited),
+        (0, 3),
+        theta0=THETA0,
+        method="RK4",
+        h=0.005,
+    )
+    theirs = rkarm.simulate(
+        ARM,
+        rkarm.control.PID(TARGET, kp=60.0, kd=20.0, ki=5.0, **limited),
+        (0, 3),
+        theta0=THETA0,
+        method="RK4",
+        h=0.005,
+    )
+    assert np.abs(ours.theta - theirs.theta).max() < 1e-11 and np.abs(ours.tau).max() <= 80.0
+
+
+def test_a_compiled_law_against_scipy_on_the_closed_loop_in_numpy() -> None:
+    # the closed loop written out: x' = theta_d - theta, theta'' = forward dynamics of the law's torque
+    p = (40.0, 12.0, 0.0)
+    law = rkarm.control.CompiledLaw(target=TARGET, fun=pid_law, params=p)
+    ours = rkarm.simulate(ARM, law, (0, 2), theta0=THETA0, method="DOP853", rtol=1e-11, atol=1e-11, t_eval=[2.0])
+
+    def loop(t, u):
+        x, th, w = u[:3], u[3:6], u[6:]
+        tau = pid_law(t, th, w, np.array(TARGET), np.zeros(3), np.zeros(3), x, np.array(p))
+        return np.concatenate([np.array(TARGET) - th, w, ARM.forward_dynamics(th, w, tau)])
+
+    u0 = np.concatenate([np.zeros(3), THETA0, np.zeros(3)])
+    ref = scipy.integrate.solve_ivp(loop, (0, 2), u0, method="DOP853", rtol=1e-12, atol=1e-12)
+    assert np.abs(ours.theta[-1] - ref.y[3:6, -1]).max() < 1e-8
+
+
+def test_a_hand_compiled_law_and_a_bad_one() -> None:
+    @numba.cfunc(_sig())
+    def pd(t, s, tau, p):  # pragma: no cover (compiled)
+        for i in range(3):
+            tau[i] = p[0] * (s[6 + i] - s[i]) + p[1] * (s[9 + i] - s[3 + i])
+
+    ours = rkarm.simulate(
+        ARM,
+        rkarm.control.CompiledLaw(target=TARGET, fun=pd, params=(60.0, 20.0)),
+        (0, 2),
+        theta0=THETA0,
+        method="RK4",
+        h=0.005,
+    )
+    theirs = rkarm.simulate(
+        ARM, rkarm.control.PID(TARGET, kp=60.0, kd=20.0), (0, 2), theta0=THETA0, method="RK4", h=0.005
+    )
+    assert np.abs(ours.theta - theirs.theta).max() < 1e-11
+
+    def late_nan(t, theta, dtheta, theta_d, dtheta_d, ddtheta_d, x, p):
+        return np.sqrt(p[0] - t) * (theta_d - theta)
+
+    with pytest.warns(RuntimeWarning, match="compiled law wrote NaN"):
+        bad = rkarm.simulate(
+            ARM,
+            rkarm.control.CompiledLaw(target=TARGET, fun=late_nan, params=(1.0,)),
+            (0, 2),
+            theta0=THETA0,
+            method="RK4",
+            h=0.01,
+        )
+    assert bad.status == -1 and "compiled law wrote nan into tau[0]" in bad.message.lower()
+    assert 0.9 < bad.t[-1] <= 1.0  # the run up to there is kept
+
+    def wrong_size(t, theta, dtheta, theta_d, dtheta_d, ddtheta_d, x, p):
+        return theta[:2]
+
+    with pytest.raises(ShapeError, match=r"returned shape \(2,\) at rest; it must return \(3,\)"):
+        rkarm.simulate(
+            ARM, rkarm.control.CompiledLaw(target=TARGET, fun=wrong_size), (0, 1), theta0=THETA0, method="RK4", h=0.01
+        )
+    with pytest.raises(InvalidArgumentError, match="fun must be a function"):
+        rkarm.control.CompiledLaw(target=TARGET, fun=3.0)

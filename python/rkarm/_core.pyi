@@ -340,6 +340,7 @@ class CoreClosedLoop:
         period: float | None = None,
         model: CorePlanarChain | CoreRigidBodyTree | None = None,
         max_rate: float = ...,
+        compiled: tuple[int, list[float]] | None = None,
     ) -> CoreClosedLoop: ...
     def with_gains(self, gains: dict[str, NDArray[np.float64]]) -> list[CoreClosedLoop]: ...
     @property

@@ -24,6 +24,7 @@ cffi function. Either is a built-in system for :func:`rkarm.solve_ivp` and
 from __future__ import annotations
 
 import ctypes
+import functools
 import importlib
 import inspect
 from collections.abc import Callable, Sequence
@@ -148,7 +149,7 @@ def address(obj: Any, role: str = "fun") -> int:
     )
 
 
-def _params(params: ArrayLike | None) -> NDArray[np.float64]:
+def as_parameters(params: ArrayLike | None) -> NDArray[np.float64]:
     try:
         p = np.asarray([] if params is None else params, dtype=np.float64).ravel()
     except (TypeError, ValueError) as e:
@@ -181,7 +182,7 @@ class CompiledSystem(BuiltinSystem):
 
     def __init__(self, fun: Any, n: int, params: ArrayLike | None = None, *, jac: Any = None) -> None:
         self.n = checks.count("n", n, "4")
-        self.params = _params(params)
+        self.params = as_parameters(params)
         self._fun, self._jac = fun, jac
         self._fun_address = address(fun, "fun")
         self._jac_address = None if jac is None else address(jac, "jac")
@@ -194,7 +195,7 @@ class CompiledSystem(BuiltinSystem):
 
     def with_params(self, params: ArrayLike) -> CompiledSystem:
         """The same compiled functions with the parameters ``params``."""
-        p = _params(params)
+        p = as_parameters(params)
         if self.n_params is not None and p.size != self.n_params:
             raise ShapeError(f"params: this function was compiled for {self.n_params} parameters, got {p.size}")
         other = object.__new__(CompiledSystem)
@@ -302,12 +303,12 @@ def compile_rhs(
     """
     numba = _numba()
     n = checks.count("n", n, "4")
-    p = _params(params)
+    p = as_parameters(params)
     if not callable(fun):
         raise InvalidArgumentError(f"fun: must be a Python function, got {type(fun).__name__}")
     inplace = _arity(fun, "fun") == 4 if inplace is None else checks.flag("inplace", inplace)
-    c_fun = _cfunc(numba, fun, n, p.size, inplace, "fun", (n,))
-    c_jac = None if jac is None else _cfunc(numba, jac, n, p.size, _arity(jac, "jac") == 4, "jac", (n, n))
+    c_fun = _cfunc(numba, fun, (1, n), p.size, inplace, "fun", (n,))
+    c_jac = None if jac is None else _cfunc(numba, jac, (1, n), p.size, _arity(jac, "jac") == 4, "jac", (n, n))
     system = CompiledSystem(c_fun, n, p, jac=c_jac)
     system.n_params = p.size
     system.python_function = fun
@@ -315,41 +316,147 @@ def compile_rhs(
     return system
 
 
+@functools.cache
+def compiled_law(fun: Callable[..., Any], n: int, m: int) -> Any:
+    """The numba cfunc of the control law ``fun`` (rkarm.control.CompiledLaw) for n joints and m
+    parameters, compiled once per (fun, n, m) and kept for the process (the core calls it by address).
+    Checked first by one call from Python, so that a wrong output shape is an error rather than memory
+    written out of bounds."""
+    numba = _numba()
+    inplace = _arity(fun, "fun") == 9
+    z, p = np.zeros(n), np.zeros(m)
+    if inplace:
+        out = np.full(n, np.nan)
+        fun(0.0, z, z, z, z, z, z, out, p)
+    else:
+        try:
+            out = np.asarray(fun(0.0, z, z, z, z, z, z, p), dtype=np.float64)
+        except (TypeError, ValueError) as e:
+            raise InvalidArgumentError(f"fun: the law returned something that is not {n} numbers ({e})") from None
+    if out.shape != (n,):
+        raise ShapeError(f"fun: the law returned shape {out.shape} at rest; it must return ({n},), one per joint")
+    return _cfunc(numba, fun, (6, n), m, inplace, "fun", (n,))
+
+
 def _cfunc(
-    numba: Any, fun: Callable[..., Any], n: int, m: int, inplace: bool, role: str, shape: tuple[int, ...]
+    numba: Any,
+    fun: Callable[..., Any],
+    inputs: tuple[int, int],
+    m: int,
+    inplace: bool,
+    role: str,
+    shape: tuple[int, ...],
 ) -> Any:
-    """``fun`` compiled by numba and wrapped in a cfunc of the C signature (out of shape ``shape``)."""
-    types = numba.types
-    sig = types.void(
-        types.float64, types.CPointer(types.float64), types.CPointer(types.float64), types.CPointer(types.float64)
-    )
+    """``fun`` compiled by numba and wrapped in a cfunc of the C signature: its input array of
+    ``inputs[0] * inputs[1]`` values is handed to fun as ``inputs[0]`` arrays (1 for a right-hand side's
+    y, 6 for a law's theta, theta', theta_d, theta_d', theta_d'', x), its output has ``shape``. A
+    returned tuple of numbers is stored without an array made per call; anything else through numpy."""
+    for store in _stores(numba, shape):
+        try:
+            return numba.cfunc(_C_TYPE(numba), error_model="numpy")(
+                _wrapper(numba, fun, inputs, m, inplace, shape, store)
+            )
+        except Exception as e:  # numba's typing and lowering errors have no common public base class
+            error = e
+    first = str(error).strip().splitlines()
+    text = " ".join(line.strip() for line in first[:6])
+    args = "(t, y, p)" if inputs[0] == 1 else "(t, theta, dtheta, theta_d, dtheta_d, ddtheta_d, x, p)"
+    raise InvalidArgumentError(
+        f"{role}: numba could not compile {getattr(fun, '__name__', fun)!r} ({type(error).__name__}: {text}); "
+        f"it must be a numba-compatible function {args} returning {shape} numbers (an array or a tuple), or "
+        f"taking the output array before p and writing it"
+    ) from None
+
+
+def _C_TYPE(numba: Any) -> Any:
+    t = numba.types
+    return t.void(t.float64, t.CPointer(t.float64), t.CPointer(t.float64), t.CPointer(t.float64))
+
+
+def _stores(numba: Any, shape: tuple[int, ...]) -> list[Any]:
+    """Ways to copy a returned value into the output, tried in turn until one compiles: a tuple of
+    numbers unrolled (no allocation), an array or a nested sequence by index, anything numpy.asarray
+    takes."""
+    size = int(np.prod(shape))
+    cols = shape[-1]
+    unroll = numba.literal_unroll
+
+    def by_unrolling(value: Any, flat: Any) -> None:  # pragma: no cover (numba compiles it)
+        k = 0
+        for v in unroll(value):
+            if k < size:
+                flat[k] = v
+            k += 1
+
+    def by_index(value: Any, flat: Any) -> None:  # pragma: no cover (numba compiles it)
+        for k in range(size):
+            flat[k] = value[k] if len(shape) == 1 else value[k // cols][k % cols]
+
+    def by_numpy(value: Any, flat: Any) -> None:  # pragma: no cover (numba compiles it)
+        k = 0
+        for v in np.asarray(value).ravel():
+            if k < size:
+                flat[k] = v
+            k += 1
+
+    ways = ([by_unrolling] if len(shape) == 1 else []) + [by_index, by_numpy]
+    return [numba.njit(error_model="numpy")(f) for f in ways]
+
+
+def _wrapper(
+    numba: Any,
+    fun: Callable[..., Any],
+    inputs: tuple[int, int],
+    m: int,
+    inplace: bool,
+    shape: tuple[int, ...],
+    store: Any,
+) -> Callable[..., None]:
+    """The cfunc's body: split the inputs, call fun, store its output (numba compiles it, with fun)."""
     carray = numba.carray
     core = numba.njit(fun, error_model="numpy", cache=False)
+    parts, k = inputs
     size = int(np.prod(shape))
+    if parts == 1 and inplace:
 
-    if inplace:
+        def body(t: float, y: Any, out: Any, p: Any) -> None:  # pragma: no cover (numba compiles it)
+            core(t, carray(y, (k,)), carray(out, shape), carray(p, (m,)))
 
-        def wrapper(t: float, y: Any, out: Any, p: Any) -> None:  # pragma: no cover (numba compiles it)
-            core(t, carray(y, (n,)), carray(out, shape), carray(p, (m,)))
+    elif parts == 1:
+
+        def body(t: float, y: Any, out: Any, p: Any) -> None:  # pragma: no cover (numba compiles it)
+            store(core(t, carray(y, (k,)), carray(p, (m,))), carray(out, (size,)))
+
+    elif inplace:
+
+        def body(t: float, y: Any, out: Any, p: Any) -> None:  # pragma: no cover (numba compiles it)
+            a = carray(y, (6 * k,))
+            core(
+                t,
+                a[:k],
+                a[k : 2 * k],
+                a[2 * k : 3 * k],
+                a[3 * k : 4 * k],
+                a[4 * k : 5 * k],
+                a[5 * k :],
+                carray(out, shape),
+                carray(p, (m,)),
+            )
 
     else:
 
-        def wrapper(t: float, y: Any, out: Any, p: Any) -> None:  # pragma: no cover (numba compiles it)
-            value = core(t, carray(y, (n,)), carray(p, (m,)))
-            flat = carray(out, (size,))
-            k = 0
-            for v in np.asarray(value).ravel():
-                if k < size:
-                    flat[k] = v
-                k += 1
+        def body(t: float, y: Any, out: Any, p: Any) -> None:  # pragma: no cover (numba compiles it)
+            a = carray(y, (6 * k,))
+            value = core(
+                t,
+                a[:k],
+                a[k : 2 * k],
+                a[2 * k : 3 * k],
+                a[3 * k : 4 * k],
+                a[4 * k : 5 * k],
+                a[5 * k :],
+                carray(p, (m,)),
+            )
+            store(value, carray(out, (size,)))
 
-    try:
-        return numba.cfunc(sig, error_model="numpy")(wrapper)
-    except Exception as e:  # numba's typing and lowering errors have no common public base class
-        first = str(e).strip().splitlines()
-        text = " ".join(line.strip() for line in first[:6])
-        raise InvalidArgumentError(
-            f"{role}: numba could not compile {getattr(fun, '__name__', fun)!r} ({type(e).__name__}: {text}); "
-            f"it must be a numba-compatible function of (t, y, p) returning {shape} values, or (t, y, out, p) "
-            f"writing them into out"
-        ) from None
+    return body

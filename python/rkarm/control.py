@@ -43,6 +43,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from ._checks import as_float, is_real
+from .compiled import address, as_parameters, compiled_law, is_compiled_function
 from .errors import InvalidArgumentError, ShapeError
 from .models import ArmModel, check_arm
 from .systems import BuiltinSystem
@@ -51,6 +52,7 @@ __all__ = [
     "LAW_SPECS",
     "PID",
     "ClosedLoopSystem",
+    "CompiledLaw",
     "ComputedTorque",
     "Controller",
     "GainSpec",
@@ -314,16 +316,22 @@ class Controller:
             path = (_gains("path.start", start, n).tolist(), float(self.path.t0), float(self.path.duration))
         limit = None if self.torque_limit is None else _gains("torque_limit", self.torque_limit, n).tolist()
         model = None if self.model is None else self.model._core
+        gains, compiled = self._core_law(n)
         return _core.CoreClosedLoop(
             chain._core,
             self.law,
-            self._named_gains(n),
+            gains,
             target.tolist(),
             path,
             limit,
             None if self.period is None else float(self.period),
             model,
+            compiled=compiled,
         )
+
+    def _core_law(self, n: int) -> tuple[dict[str, list[float]], tuple[int, list[float]] | None]:
+        """The law's gains for the core, and a compiled law's (address, parameters) (None here)."""
+        return self._named_gains(n), None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -412,6 +420,63 @@ class SlidingMode(_Named):
     phi: Gain = 0.05
     law: str = field(default="sliding-mode", init=False)
     _FIELDS: ClassVar[dict[str, str]] = {"lambda": "lam", "k": "k", "phi": "phi"}
+
+
+@dataclass(frozen=True, kw_only=True)
+class CompiledLaw(Controller):
+    """A control law of your own, compiled to native code and called by the core at every evaluation
+    (docs/compiled.md): ``tau = fun(t, theta, dtheta, theta_d, dtheta_d, ddtheta_d, x, p)``.
+
+    ``theta``, ``dtheta`` are the arm's coordinates and rates (a planar chain's absolute angles, a tree's
+    joint coordinates), ``theta_d`` and its derivatives the reference at t (the target, or the quintic
+    ``path``), ``x`` the integral of the error; ``tau`` are the generalized forces the built-in laws give
+    (the torque limit, sampling and every output of :func:`rkarm.simulate` apply as for them).
+
+    Parameters
+    ----------
+    target, path, torque_limit, period
+        As for every controller.
+    fun : callable or compiled function
+        A numba-compatible Python function of those 8 arguments returning the n torques (an array or a
+        tuple), or of 9 arguments writing them into the 8th (``tau``, before ``p``); compiled with numba
+        for the arm's n on first use (``rkarm[numba]``). Or a compiled function (numba ``@cfunc``,
+        ``scipy.LowLevelCallable``, ctypes, cffi) of the C signature
+        ``void law(double t, const double *s, double *tau, const double *p)``, s = [theta, theta',
+        theta_d, theta_d', theta_d'', x] (6n values).
+    params : array_like
+        The parameters ``p`` (default none).
+
+    A torque that is NaN or infinite stops the run with a message naming the joint (the run so far is
+    kept). Runs of a batch under the same compiled law share SIMD packs as the built-in laws do.
+
+    Examples
+    --------
+    >>> import numpy as np, rkarm
+    >>> def pd(t, theta, dtheta, theta_d, dtheta_d, ddtheta_d, x, p):
+    ...     return p[0] * (theta_d - theta) + p[1] * (dtheta_d - dtheta)
+    >>> arm = rkarm.models.PlanarChain([1.0, 1.0], [1.0, 1.0], g=0.0)
+    >>> law = rkarm.control.CompiledLaw(target=(0.5, 0.5), fun=pd, params=(40.0, 15.0))
+    >>> tr = rkarm.simulate(arm, law, (0.0, 5.0), theta0=(0.0, 0.0), method="RK4", h=0.01)
+    >>> bool(np.abs(tr.error[-1]).max() < 1e-3)
+    True
+    """
+
+    fun: Any
+    params: Any = ()
+    law: str = field(default="compiled", init=False)
+    gains: Mapping[str, Gain] = field(default_factory=dict, init=False, compare=False, repr=False, hash=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "params", tuple(as_parameters(self.params).tolist()))
+        super().__post_init__()
+
+    def _check_gains(self, owner: str, n: int | None) -> None:
+        if not (callable(self.fun) or is_compiled_function(self.fun)):
+            raise InvalidArgumentError(f"{owner}: fun must be a function or a compiled function, got {self.fun!r}")
+
+    def _core_law(self, n: int) -> tuple[dict[str, list[float]], tuple[int, list[float]] | None]:
+        fun = self.fun if is_compiled_function(self.fun) else compiled_law(self.fun, n, len(self.params))
+        return {}, (address(fun, "fun"), list(self.params))
 
 
 class ClosedLoopSystem(BuiltinSystem):

@@ -58,10 +58,13 @@ pub fn law_table(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
 #[pymethods]
 impl CoreClosedLoop {
     /// `path` = (from, t0, duration) makes the reference a quintic from `from`
-    /// to `target`; otherwise `target` is a constant set point.
+    /// to `target`; otherwise `target` is a constant set point. `law` =
+    /// "compiled" takes `compiled` = (address, params): a C function of the
+    /// signature `rkarm.control.CompiledLaw` checked and keeps alive.
     #[new]
     #[pyo3(signature = (chain, law, gains, target, path = None, torque_limit = None, period = None,
-                        model = None, max_rate = rkarm_core::control::closed_loop::DEFAULT_MAX_RATE))]
+                        model = None, max_rate = rkarm_core::control::closed_loop::DEFAULT_MAX_RATE,
+                        compiled = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -74,21 +77,30 @@ impl CoreClosedLoop {
         period: Option<f64>,
         model: Option<&Bound<'_, PyAny>>,
         max_rate: f64,
+        compiled: Option<(usize, Vec<f64>)>,
     ) -> PyResult<Self> {
         guarded(py, || {
             let plant = AnyArm::extract(chain, "arm")?;
+            let law = match (law, compiled) {
+                ("compiled", Some((address, params))) if address != 0 => {
+                    // SAFETY: rkarm.control.CompiledLaw took the address from a function object
+                    // whose C signature it checked, and keeps that object alive with the loop
+                    let fun = unsafe { std::mem::transmute::<usize, rkarm_core::integrate::compiled::RhsFn>(address) };
+                    Law::Compiled(
+                        unsafe { rkarm_core::control::CompiledLaw::new(fun, params) }.map_err(|e| to_py(py, e))?,
+                    )
+                }
+                ("compiled", _) => {
+                    return Err(rkarm_error(py, "InvalidArgumentError", "a compiled law needs its function".into()))
+                }
+                (name, _) => Law::from_gains(name, gains, plant.dof()).map_err(|e| to_py(py, e))?,
+            };
             let model = model.map(|m| AnyArm::extract(m, "controller.model")).transpose()?;
             let reference = match path {
                 None => Reference::SetPoint(target),
                 Some((from, t0, duration)) => Reference::Quintic { from, to: target, t0, duration },
             };
-            let controller = Controller {
-                law: Law::from_gains(law, gains, plant.dof()).map_err(|e| to_py(py, e))?,
-                reference,
-                torque_limit,
-                period,
-                model,
-            };
+            let controller = Controller { law, reference, torque_limit, period, model };
             let inner = ArmLoop::new(plant, controller).map_err(|e| to_py(py, e))?;
             Ok(CoreClosedLoop { inner: inner.with_max_rate(max_rate) })
         })

@@ -219,6 +219,7 @@ impl<M: ArmModel> ClosedLoop<M> {
     #[inline(always)]
     fn load(&mut self, t: f64, theta: &[f64]) {
         let s = &mut self.core.scratch;
+        s.t = t;
         let (qd, dqd, ddqd) = (as_f64_mut(&mut s.qd), as_f64_mut(&mut s.dqd), as_f64_mut(&mut s.ddqd));
         self.controller.reference.eval(t, qd, dqd, ddqd);
         self.plant.load(as_lanes(theta), &mut self.core.ws);
@@ -376,9 +377,33 @@ impl<M: ArmModel> OdeSystem for ClosedLoop<M> {
         if self.fma {
             // SAFETY: the processor has AVX2 and FMA (checked just above)
             unsafe { self.rhs_fma(t, u, du) };
-            return Ok(());
+            return self.check_compiled_torque(t, u);
         }
         self.rhs_checked(t, u, du);
-        Ok(())
+        self.check_compiled_torque(t, u)
+    }
+}
+
+impl<M: ArmModel> ClosedLoop<M> {
+    /// A compiled law's torque must be finite: a NaN or an infinity from a finite state is an
+    /// error of the user's code, named as such (the drivers would report only its consequence,
+    /// a non-finite state).
+    fn check_compiled_torque(&self, t: f64, u: &[f64]) -> Result<()> {
+        if !matches!(self.core.law, Law::Compiled(_)) || self.held.is_some() {
+            return Ok(());
+        }
+        let tau = as_f64(&self.core.tau);
+        match tau.iter().position(|v| !v.is_finite()) {
+            None => Ok(()),
+            Some(i) => Err(CoreError::Callback {
+                t,
+                message: format!(
+                    "the compiled law wrote {} into tau[{i}] at t = {t} from the finite state [x, theta, theta'] = {:?}; \
+                     check its formula there",
+                    tau[i],
+                    &u[..u.len().min(9)]
+                ),
+            }),
+        }
     }
 }

@@ -157,6 +157,61 @@ pub enum Law<T = f64> {
     ComputedTorque { kp: Vec<T>, kd: Vec<T>, ki: Vec<T> },
     /// [`LAWS`]`[4]`: tau = M(theta) (theta_d'' + lambda e' + k sat(s / phi)) + c + G, s = e' + lambda e.
     SlidingMode { lambda: Vec<T>, k: Vec<T>, phi: Vec<T> },
+    /// A user's law behind a C function pointer ([`CompiledLaw`], [`COMPILED_LAW`]).
+    Compiled(CompiledLaw),
+}
+
+/// The registry entry of a compiled law: no gains (its parameters are its
+/// own), and not in [`LAWS`], since no scenario file can name one.
+pub static COMPILED_LAW: LawSpec = LawSpec {
+    name: "compiled",
+    gains: &[],
+    doc: "a user's law(t, s, tau, p) behind a C function pointer, s = [theta, theta', theta_d, theta_d', \
+          theta_d'', x] (6n values), tau the n generalized forces, p its parameters",
+};
+
+/// `law(t, s, tau, p)`: the C signature of a compiled right-hand side
+/// ([`crate::integrate::compiled::RhsFn`]), with s = [theta, theta',
+/// theta_d, theta_d', theta_d'', x] (6n values) and tau the n generalized
+/// forces, in the arm's coordinates as the other laws give them.
+#[derive(Debug, Clone)]
+pub struct CompiledLaw {
+    fun: crate::integrate::compiled::RhsFn,
+    /// One parameter vector per lane (a single run has one; a pack one per run).
+    params: Vec<Vec<f64>>,
+}
+
+impl PartialEq for CompiledLaw {
+    fn eq(&self, other: &CompiledLaw) -> bool {
+        // the same function (by address) with the same parameters
+        self.fun as usize == other.fun as usize && self.params == other.params
+    }
+}
+
+impl CompiledLaw {
+    /// The law `fun` with parameters `params`.
+    ///
+    /// # Safety
+    /// As [`crate::integrate::compiled::CompiledSystem::new`]: `fun` has the
+    /// C signature, reads 6n values of s and `params.len()` of p, writes n of
+    /// tau, and may be called from any thread.
+    pub unsafe fn new(fun: crate::integrate::compiled::RhsFn, params: Vec<f64>) -> Result<CompiledLaw> {
+        if let Some(i) = params.iter().position(|p| !p.is_finite()) {
+            return Err(CoreError::invalid(
+                "params",
+                format!("p[{i}] is {}; every parameter must be finite", params[i]),
+            ));
+        }
+        Ok(CompiledLaw { fun, params: vec![params] })
+    }
+
+    /// Lane r's torque from the law's inputs `flat` (6n values, then n for tau).
+    #[inline]
+    fn call(&self, t: f64, r: usize, flat: &mut [f64], n: usize) {
+        let (inputs, tau) = flat.split_at_mut(6 * n);
+        // SAFETY: `new`'s contract; inputs hold 6n values, tau n, params its own
+        unsafe { (self.fun)(t, inputs.as_ptr(), tau.as_mut_ptr(), self.params[r].as_ptr()) }
+    }
 }
 
 impl<T> Law<T> {
@@ -168,6 +223,7 @@ impl<T> Law<T> {
             Law::PdGravity { .. } => 2,
             Law::ComputedTorque { .. } => 3,
             Law::SlidingMode { .. } => 4,
+            Law::Compiled(_) => return &COMPILED_LAW,
         }]
     }
 
@@ -197,6 +253,7 @@ impl<T> Law<T> {
             }
             Law::PdGravity { kp, kd } => vec![kp, kd],
             Law::SlidingMode { lambda, k, phi } => vec![lambda, k, phi],
+            Law::Compiled(_) => vec![],
         }
     }
 
@@ -207,6 +264,7 @@ impl<T> Law<T> {
             }
             Law::PdGravity { kp, kd } => vec![kp, kd],
             Law::SlidingMode { lambda, k, phi } => vec![lambda, k, phi],
+            Law::Compiled(_) => vec![],
         }
     }
 
@@ -313,6 +371,10 @@ fn check(name: &str, v: &[f64], n: usize, ok: impl Fn(f64) -> bool, what: &str) 
 /// reference at t and the law's work vectors.
 #[derive(Debug, Clone)]
 pub(crate) struct LawScratch<T = f64> {
+    /// The time of the reference (which a compiled law is given).
+    pub t: f64,
+    /// A compiled law's inputs and output, one lane at a time.
+    pub flat: Vec<f64>,
     pub qd: Vec<T>,
     pub dqd: Vec<T>,
     pub ddqd: Vec<T>,
@@ -324,7 +386,16 @@ pub(crate) struct LawScratch<T = f64> {
 impl<T: Real> LawScratch<T> {
     pub fn new(n: usize) -> LawScratch<T> {
         let z = vec![T::splat(0.0); n];
-        LawScratch { qd: z.clone(), dqd: z.clone(), ddqd: z.clone(), v: z.clone(), zeros: z.clone(), g: z }
+        LawScratch {
+            t: 0.0,
+            flat: vec![],
+            qd: z.clone(),
+            dqd: z.clone(),
+            ddqd: z.clone(),
+            v: z.clone(),
+            zeros: z.clone(),
+            g: z,
+        }
     }
 }
 
@@ -333,6 +404,17 @@ impl Law {
     /// if the kinds or the numbers of joints differ).
     pub fn pack<const N: usize>(laws: &[&Law; N]) -> Option<Law<Lanes<N>>> {
         let first = laws[0];
+        if let Law::Compiled(c) = first {
+            // one function, each lane with its run's parameters
+            let mut params = Vec::with_capacity(N);
+            for law in laws {
+                match law {
+                    Law::Compiled(l) if l.fun as usize == c.fun as usize => params.extend(l.params.iter().cloned()),
+                    _ => return None,
+                }
+            }
+            return Some(Law::Compiled(CompiledLaw { fun: c.fun, params }));
+        }
         let n = first.gains().first().map_or(0, |g| g.len());
         let same = laws.iter().all(|l| l.spec() == first.spec() && l.gains().iter().all(|g| g.len() == n));
         if !same {
@@ -402,6 +484,22 @@ impl<T: Real> Law<T> {
                     s.v[i] = k[i].mul_add(surface.saturate(phi[i]), lambda[i].mul_add(de, s.ddqd[i]));
                 }
                 model.inverse_dynamics_loaded(dtheta, &s.v, tau, ws);
+            }
+            Law::Compiled(c) => {
+                let flat = &mut s.flat;
+                flat.resize(7 * n, 0.0);
+                for r in 0..T::LANES {
+                    let inputs = [theta, dtheta, &s.qd, &s.dqd, &s.ddqd, x];
+                    for (k, v) in inputs.iter().enumerate() {
+                        for i in 0..n {
+                            flat[k * n + i] = v[i].lane(r);
+                        }
+                    }
+                    c.call(s.t, r, flat, n);
+                    for i in 0..n {
+                        tau[i].set_lane(r, flat[6 * n + i]);
+                    }
+                }
             }
         }
     }

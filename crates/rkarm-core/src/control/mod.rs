@@ -23,6 +23,6 @@ mod tests;
 
 pub use batch::{simulate_batch, BatchOptions, BatchRun};
 pub use closed_loop::{ClosedLoop, StepOutputs};
-pub use law::{Controller, Law};
+pub use law::{CompiledLaw, Controller, Law};
 pub use reference::Reference;
 pub use simulate::{simulate, simulate_limited, Stepping, Trajectory};

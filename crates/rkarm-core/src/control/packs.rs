@@ -327,6 +327,7 @@ impl<'a, const N: usize, L: LinkCount, M: ArmModel> Pack<'a, N, L, M> {
         let n = self.n();
         let [q, dq, ddq] = &mut self.q;
         let s = &mut self.core.scratch;
+        s.t = t;
         if t == self.loaded_at {
             // the scratch holds the references at t (the law does not write them)
         } else if self.shared_reference {

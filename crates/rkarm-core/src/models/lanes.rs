@@ -42,6 +42,13 @@ pub trait Real:
     fn clamp_abs(self, limit: Self) -> Self;
     /// sat(self / phi), the sign of self for phi = 0 (a sliding-mode law's switch).
     fn saturate(self, phi: Self) -> Self;
+    /// How many runs' values one number holds (1 but for [`Lanes`]).
+    const LANES: usize;
+    /// Run r's value (for a dual number its real part).
+    fn lane(self, r: usize) -> f64;
+    /// Set run r's value (a dual number becomes the constant v): how a
+    /// value computed outside the arithmetic (a compiled control law) comes back.
+    fn set_lane(&mut self, r: usize, v: f64);
 }
 
 impl<T: Scalar> Real for T {
@@ -71,6 +78,15 @@ impl<T: Scalar> Real for T {
     #[inline(always)]
     fn saturate(self, phi: T) -> T {
         T::from(saturate(self.re(), phi.re()))
+    }
+    const LANES: usize = 1;
+    #[inline(always)]
+    fn lane(self, _r: usize) -> f64 {
+        self.re()
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, _r: usize, v: f64) {
+        *self = T::from(v);
     }
 }
 
@@ -187,6 +203,15 @@ impl<const N: usize> Real for Lanes<N> {
     #[inline(always)]
     fn saturate(self, phi: Lanes<N>) -> Lanes<N> {
         self.zip(phi, saturate)
+    }
+    const LANES: usize = N;
+    #[inline(always)]
+    fn lane(self, r: usize) -> f64 {
+        self.0[r]
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, r: usize, v: f64) {
+        self.0[r] = v;
     }
 }
 

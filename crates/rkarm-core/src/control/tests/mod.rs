@@ -389,3 +389,62 @@ fn a_batch_rejects_unsorted_output_times() {
     let single = simulate(&rk4(), &mut one, (0.0, 2.0), &u0(), &stepping, Some(&ts), &mut |_| true).unwrap_err();
     assert_eq!(single.to_string(), err);
 }
+
+/// tau = Ki x + Kp e + Kd e' with p = [kp, kd, ki] for every joint, written as
+/// the built-in PID's arithmetic (the same fused multiply-adds), behind the C signature.
+unsafe extern "C" fn compiled_pid(_t: f64, s: *const f64, tau: *mut f64, p: *const f64) {
+    let n = 3;
+    let (s, tau, p) = unsafe {
+        (std::slice::from_raw_parts(s, 6 * n), std::slice::from_raw_parts_mut(tau, n), std::slice::from_raw_parts(p, 3))
+    };
+    let (theta, dtheta, qd, dqd, x) = (&s[..n], &s[n..2 * n], &s[2 * n..3 * n], &s[3 * n..4 * n], &s[5 * n..]);
+    for i in 0..n {
+        tau[i] = p[2].mul_add(x[i], p[0].mul_add(qd[i] - theta[i], p[1] * (dqd[i] - dtheta[i])));
+    }
+}
+
+/// A law that writes NaN once t passes 0.5.
+unsafe extern "C" fn compiled_nan_late(t: f64, _s: *const f64, tau: *mut f64, _p: *const f64) {
+    for i in 0..3 {
+        unsafe { *tau.add(i) = if t > 0.5 { f64::NAN } else { 0.0 } };
+    }
+}
+
+fn compiled(kp: f64, kd: f64, ki: f64) -> Law {
+    Law::Compiled(unsafe { CompiledLaw::new(compiled_pid, vec![kp, kd, ki]) }.unwrap())
+}
+
+#[test]
+fn a_compiled_law_runs_as_the_builtin_law_it_writes_bit_for_bit() {
+    let target = Reference::SetPoint(vec![HALF_PI, 0.0, 0.0]);
+    let builtin = Law::Pid { kp: vec![60.0; 3], kd: vec![20.0; 3], ki: vec![5.0; 3] };
+    let ours = run(Controller::new(compiled(60.0, 20.0, 5.0), target.clone()), &u0(), 2.0, 0.01);
+    let theirs = run(Controller::new(builtin, target.clone()), &u0(), 2.0, 0.01);
+    assert_eq!((&ours.u, &ours.tau), (&theirs.u, &theirs.tau));
+    // a batch of compiled laws with their own parameters, packed or not, equals the runs alone
+    use std::sync::atomic::{AtomicBool, AtomicUsize};
+    let loops: Vec<ClosedLoop> = (0..13)
+        .map(|r| {
+            let law = compiled(30.0 + 5.0 * r as f64, 15.0, 2.0);
+            ClosedLoop::new(three_link(), Controller::new(law, target.clone())).unwrap()
+        })
+        .collect();
+    let stepping = Stepping::Fixed { h: 0.01 };
+    let opts = BatchOptions { span: (0.0, 1.0), stepping: &stepping, t_eval: None, threads: 2 };
+    let runs =
+        simulate_batch(&rk4(), &loops, &vec![u0(); 13], &opts, &AtomicBool::new(false), &AtomicUsize::new(0)).unwrap();
+    for (sys, batch) in loops.iter().zip(&runs) {
+        let alone = simulate(&rk4(), &mut sys.clone(), (0.0, 1.0), &u0(), &stepping, None, &mut |_| true).unwrap();
+        assert_eq!(batch.u_end, alone.u_end);
+    }
+    assert_ne!(runs[0].u_end, runs[12].u_end);
+}
+
+#[test]
+fn a_compiled_law_writing_nan_stops_the_run_with_a_message_and_keeps_it() {
+    let law = Law::Compiled(unsafe { CompiledLaw::new(compiled_nan_late, vec![]) }.unwrap());
+    let traj = run(Controller::new(law, Reference::SetPoint(vec![0.0; 3])), &u0(), 2.0, 0.01);
+    assert_eq!(traj.status, Some(Status::Failed));
+    assert!(traj.message.contains("compiled law wrote NaN into tau[0]"), "{}", traj.message);
+    assert!(traj.t.last().is_some_and(|&t| (0.49..=0.5 + 1e-12).contains(&t)), "{:?}", traj.t.last());
+}

@@ -229,21 +229,22 @@ def test_a_compiled_jacobian_gives_the_limiting_formulas_their_order() -> None:
 
 
 def test_the_gil_is_released_while_compiled_code_runs(arenstorf: rkarm.CompiledSystem) -> None:
-    # with the GIL held by the run, this thread could not count while it lasts
-    done = threading.Event()
+    # this thread wakes from a short sleep while a long compiled run goes on in another: it needs the GIL
+    # to wake, so with the GIL held by the run it could only wake after the run ended
+    started, times = threading.Event(), {}
 
     def run() -> None:
-        rkarm.solve_ivp(arenstorf, (0.0, 200 * PERIOD), Y0, method="DOP853", rtol=1e-12, atol=1e-12)
-        done.set()
+        started.set()
+        rkarm.solve_ivp(arenstorf, (0.0, 3000 * PERIOD), Y0, method="DOP853", rtol=1e-12, atol=1e-12)
+        times["run"] = time.perf_counter()
 
     worker = threading.Thread(target=run)
     worker.start()
-    time.sleep(0.02)
-    counted = 0
-    while not done.is_set():
-        counted += 1
+    started.wait()
+    time.sleep(0.05)
+    times["awake"] = time.perf_counter()
     worker.join()
-    assert counted > 10_000
+    assert times["awake"] < times["run"] - 0.05
 
 
 def test_a_compiled_system_from_python_pickles_and_one_from_a_pointer_says_why_not(
@@ -463,3 +464,94 @@ def test_a_hand_compiled_law_and_a_bad_one() -> None:
         )
     with pytest.raises(InvalidArgumentError, match="fun must be a function"):
         rkarm.control.CompiledLaw(target=TARGET, fun=3.0)
+
+
+# compiled laws in scenario files, batches and the CLI
+
+LAW_FILE = """
+def pid(t, theta, dtheta, theta_d, dtheta_d, ddtheta_d, x, p):
+    return p[0] * (theta_d - theta) + p[1] * (dtheta_d - dtheta) + p[2] * x
+"""
+
+SCENARIO = """
+name = "compiled-pid"
+[arm]
+masses = [1.0, 1.0, 1.0]
+lengths = [2.0, 1.0, 1.0]
+[controller]
+{controller}
+[target]
+theta = [1.5707963267948966, 0.3, -0.2]
+[initial]
+theta = [0.1, 0.2, 0.3]
+[simulation]
+t_span = [0.0, 2.0]
+method = "RK4"
+h = 0.005
+"""
+
+
+def _scenario_files(tmp_path, controller: str):
+    (tmp_path / "laws").mkdir(exist_ok=True)
+    (tmp_path / "laws" / "mine.py").write_text(LAW_FILE)
+    path = tmp_path / "compiled.toml"
+    path.write_text(SCENARIO.format(controller=controller))
+    return path
+
+
+def test_a_scenario_file_names_a_compiled_law(tmp_path, monkeypatch) -> None:
+    path = _scenario_files(tmp_path, 'law = "compiled"\nfunction = "laws/mine.py:pid"\nparams = [60.0, 20.0, 5.0]')
+    monkeypatch.chdir("/")  # the law's file is found relative to the scenario file, not the working folder
+    sc = rkarm.load_scenario(path)
+    assert isinstance(sc.controller, rkarm.control.CompiledLaw)
+    ours = sc.simulate()
+    builtin = rkarm.simulate(
+        ARM, rkarm.control.PID(TARGET, kp=60.0, kd=20.0, ki=5.0), (0, 2), theta0=THETA0, method="RK4", h=0.005
+    )
+    assert np.abs(ours.theta - builtin.theta).max() < 1e-11
+    # a batch over its parameters: each run as the run alone
+    kps = [[40.0, 20.0, 5.0], [60.0, 20.0, 5.0], [80.0, 20.0, 5.0]]
+    batch = rkarm.simulate_batch(sc, {"controller.params": kps})
+    for k, p in enumerate(kps):
+        alone = sc.with_overrides({"controller.params": p}).simulate()
+        assert np.array_equal(batch.final_theta[k], alone.theta[-1])
+    assert np.array_equal(batch.final_theta[1], ours.theta[-1])
+
+
+@pytest.mark.parametrize(
+    ("controller", "match"),
+    [
+        ('law = "compiled"', "missing key 'controller.function'"),
+        ('law = "compiled"\nfunction = "laws/none.py:pid"', "laws/none.py: cannot read the file"),
+        ('law = "compiled"\nfunction = "laws/mine.py:pd"', "has no function 'pd'"),
+        ('law = "compiled"\nfunction = "pid"', "is not 'file.py:function'"),
+        ('law = "compiled"\nfunction = "laws/mine.py:pid"\nkp = 3.0', "does not belong to a compiled law"),
+        ('law = "compiled"\nfunction = "laws/mine.py:pid"\nparams = [1.0, nan]', "entry 1 is nan"),
+        ('law = "pid"\nkp = 1.0\nkd = 1.0\nparams = [1.0]', "belongs to law = 'compiled' only"),
+    ],
+)
+def test_a_bad_compiled_law_in_a_file_is_named(tmp_path, controller: str, match: str) -> None:
+    with pytest.raises(rkarm.scenarios.ScenarioError, match=match):
+        rkarm.load_scenario(_scenario_files(tmp_path, controller))
+
+
+def test_rkarm_run_takes_a_compiled_law(tmp_path) -> None:
+    from rkarm.cli import main
+
+    path = _scenario_files(tmp_path, 'law = "compiled"\nfunction = "laws/mine.py:pid"\nparams = [60.0, 20.0, 5.0]')
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 0
+    assert any((tmp_path / "out").rglob("*.csv"))
+
+
+def test_a_sweep_over_a_compiled_laws_parameters(tmp_path) -> None:
+    import rkarm.sweep
+
+    path = _scenario_files(tmp_path, 'law = "compiled"\nfunction = "laws/mine.py:pid"\nparams = [60.0, 20.0, 5.0]')
+    values = [[40.0, 20.0, 5.0], [80.0, 20.0, 5.0]]
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text(f'base = "compiled.toml"\n[[parameter]]\nkey = "controller.params"\nvalues = {values}\n')
+    table = rkarm.sweep.run_sweep(sweep, tmp_path / "out", progress=False).table()
+    sc = rkarm.load_scenario(path)
+    for k, p in enumerate(values):
+        alone = sc.with_overrides({"controller.params": p}).simulate()
+        assert [table[f"final_theta_{i + 1}"][k] for i in range(3)] == alone.theta[-1].tolist()

@@ -295,7 +295,10 @@ def _gain_runs(base: Scenario, overrides: Any, runs: list[dict[str, Any]]) -> _R
     checks and reports errors as for any override."""
     if not isinstance(overrides, Mapping):
         return None
-    names = LAW_SPECS[base.data["controller"]["law"]].gain_names
+    spec = LAW_SPECS.get(base.data["controller"]["law"])
+    if spec is None:  # a compiled law: its parameters vary through the general path
+        return None
+    names = spec.gain_names
     gains: dict[str, NDArray[np.float64]] = {}
     for key in overrides:
         table, _, name = key.partition(".")

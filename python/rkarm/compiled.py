@@ -26,8 +26,10 @@ from __future__ import annotations
 import ctypes
 import functools
 import importlib
+import importlib.util
 import inspect
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -38,7 +40,7 @@ from . import _core
 from .errors import InvalidArgumentError, NotSupportedError, ShapeError
 from .systems import BuiltinSystem
 
-__all__ = ["C_SIGNATURE", "JAC_SIGNATURE", "CompiledSystem", "compile_rhs", "is_compiled_function"]
+__all__ = ["C_SIGNATURE", "JAC_SIGNATURE", "CompiledSystem", "compile_rhs", "is_compiled_function", "load_function"]
 
 #: The C signature rkarm calls a compiled right-hand side with.
 C_SIGNATURE = "void fun(double t, const double *y, double *dydt, const double *p)"
@@ -316,6 +318,47 @@ def compile_rhs(
     return system
 
 
+def load_function(spec: str) -> Callable[..., Any]:
+    """The function a file names: ``"path/to/file.py:name"`` (a file, read once per modification) or
+    ``"package.module:name"`` (imported). An InvalidArgumentError says what is missing."""
+    where, sep, name = spec.rpartition(":")
+    if not sep or not where or not name.isidentifier():
+        raise InvalidArgumentError(
+            f"{spec!r} is not 'file.py:function' or 'module:function' (a Python file or module, a colon, a name)"
+        )
+    if where.endswith(".py"):
+        path = Path(where)
+        try:
+            stamp = path.stat().st_mtime_ns
+        except OSError as e:
+            raise InvalidArgumentError(f"{where}: cannot read the file ({e.strerror})") from None
+        module = _module_from_file(str(path.resolve()), stamp)
+    else:
+        try:
+            module = importlib.import_module(where)
+        except ImportError as e:
+            raise InvalidArgumentError(f"cannot import the module {where!r} ({e})") from None
+    fun = getattr(module, name, None)
+    if not callable(fun):
+        raise InvalidArgumentError(f"{where} has no function {name!r}")
+    return fun  # type: ignore[no-any-return]
+
+
+@functools.cache
+def _module_from_file(path: str, stamp: int) -> Any:
+    """The module of a Python file, executed once per (path, modification time): the same function
+    object each time, hence the same compiled code."""
+    spec = importlib.util.spec_from_file_location(f"rkarm_user_{abs(hash((path, stamp)))}", path)
+    if spec is None or spec.loader is None:
+        raise InvalidArgumentError(f"{path}: not a Python file")
+    module = importlib.util.module_from_spec(spec)
+    try:
+        spec.loader.exec_module(module)
+    except Exception as e:  # the user's file: any error it raises is reported as the file's
+        raise InvalidArgumentError(f"{path}: running the file failed ({type(e).__name__}: {e})") from None
+    return module
+
+
 @functools.cache
 def compiled_law(fun: Callable[..., Any], n: int, m: int) -> Any:
     """The numba cfunc of the control law ``fun`` (rkarm.control.CompiledLaw) for n joints and m
@@ -325,14 +368,17 @@ def compiled_law(fun: Callable[..., Any], n: int, m: int) -> Any:
     numba = _numba()
     inplace = _arity(fun, "fun") == 9
     z, p = np.zeros(n), np.zeros(m)
-    if inplace:
-        out = np.full(n, np.nan)
-        fun(0.0, z, z, z, z, z, z, out, p)
-    else:
-        try:
+    try:
+        if inplace:
+            out = np.full(n, np.nan)
+            fun(0.0, z, z, z, z, z, z, out, p)
+        else:
             out = np.asarray(fun(0.0, z, z, z, z, z, z, p), dtype=np.float64)
-        except (TypeError, ValueError) as e:
-            raise InvalidArgumentError(f"fun: the law returned something that is not {n} numbers ({e})") from None
+    except Exception as e:  # the user's function, called once from Python: any error is its own
+        raise InvalidArgumentError(
+            f"fun: calling the law at rest (t = 0, every input 0, p = {m} zeros) failed ({type(e).__name__}: {e}); "
+            f"it must take (t, theta, dtheta, theta_d, dtheta_d, ddtheta_d, x, p) and return {n} numbers"
+        ) from None
     if out.shape != (n,):
         raise ShapeError(f"fun: the law returned shape {out.shape} at rest; it must return ({n},), one per joint")
     return _cfunc(numba, fun, (6, n), m, inplace, "fun", (n,))

@@ -49,6 +49,7 @@ from .models import ArmModel, check_arm
 from .systems import BuiltinSystem
 
 __all__ = [
+    "COMPILED_LAW",
     "LAW_SPECS",
     "PID",
     "ClosedLoopSystem",
@@ -62,6 +63,9 @@ __all__ = [
     "Quintic",
     "SlidingMode",
 ]
+
+#: The law name of a compiled law (:class:`CompiledLaw`): not in the registry, whose laws the core ships.
+COMPILED_LAW = "compiled"
 
 #: A gain: one number for every joint or one per joint.
 Gain = tuple[float, ...] | float
@@ -463,7 +467,7 @@ class CompiledLaw(Controller):
 
     fun: Any
     params: Any = ()
-    law: str = field(default="compiled", init=False)
+    law: str = field(default=COMPILED_LAW, init=False)
     gains: Mapping[str, Gain] = field(default_factory=dict, init=False, compare=False, repr=False, hash=False)
 
     def __post_init__(self) -> None:

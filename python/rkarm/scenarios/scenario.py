@@ -13,7 +13,16 @@ from typing import Any, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
-from ..control import LAW_SPECS, Controller, Quintic, _from_validated_scenario, controller_for
+from ..compiled import load_function
+from ..control import (
+    COMPILED_LAW,
+    LAW_SPECS,
+    CompiledLaw,
+    Controller,
+    Quintic,
+    _from_validated_scenario,
+    controller_for,
+)
 from ..models import ArmModel
 from .arms import arm_kind, build_arm
 from .schema import ScenarioError, resolve_names, validate
@@ -166,17 +175,19 @@ class Scenario(_ScenarioFile):
         def vec(v: Any) -> tuple[float, ...] | float:
             return tuple(float(x) for x in v) if isinstance(v, list) else float(v)
 
+        options: dict[str, Any] = {
+            "path": path,
+            "torque_limit": vec(c["torque_limit"]) if "torque_limit" in c else None,
+            "period": None if "period" not in c else float(c["period"]),
+            "model": model,
+        }
+        target = tuple(float(x) for x in t["theta"])
+        if c["law"] == COMPILED_LAW:
+            fun = load_function(c["function"])  # loaded at load too: the file's own function
+            return CompiledLaw(target=target, fun=fun, params=tuple(c.get("params", ())), **options)
         gains = {g.name: vec(c[g.name]) for g in LAW_SPECS[c["law"]].gains if g.name in c}
         with _from_validated_scenario():  # checked at load, by the same rules
-            return controller_for(
-                c["law"],
-                gains,
-                tuple(float(x) for x in t["theta"]),
-                path=path,
-                torque_limit=vec(c["torque_limit"]) if "torque_limit" in c else None,
-                period=None if "period" not in c else float(c["period"]),
-                model=model,
-            )
+            return controller_for(c["law"], gains, target, **options)
 
     @property
     def initial_state(self) -> NDArray[np.float64]:

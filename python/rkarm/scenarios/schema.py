@@ -8,6 +8,8 @@ from typing import Any
 
 from .._checks import shown
 from .._schema import Schema, check_table
+from ..compiled import load_function
+from ..control import COMPILED_LAW as COMPILED
 from ..control import LAW_SPECS
 from ..errors import InvalidArgumentError, ModelFileError, UnknownMethodError
 from ..methods import method
@@ -57,6 +59,9 @@ _SCHEMA: Schema = {
         "torque_limit": ("gains", False),
         "period": ("number", False),
         "model": ("table", False),
+        # law = "compiled" (rkarm.control.CompiledLaw): its function and parameters
+        "function": ("str", False),
+        "params": ("vector", False),
     },
     "target": {
         "theta": ("vector", True),
@@ -147,7 +152,9 @@ _GAIN_RULES = {
 def _check_controller_values(where: str, c: dict[str, Any]) -> None:
     """The core's rules (its law registry, control/law.rs), checked at load so that a bad file fails before
     a run; the law and its gains' names were checked by ``_check_law``."""
-    for g in LAW_SPECS[c["law"]].gains:
+    if "params" in c:
+        _check_entries(where, "controller.params", c["params"], _finite, "finite")
+    for g in LAW_SPECS[c["law"]].gains if c["law"] in LAW_SPECS else ():
         if g.name in c:
             ok, what = _GAIN_RULES[g.rule]
             _check_entries(where, f"controller.{g.name}", c[g.name], ok, what)
@@ -264,10 +271,30 @@ def _per_joint(arm: dict[str, Any]) -> tuple[str, ...]:
 
 
 def _check_law(where: str, c: dict[str, Any]) -> None:
-    """The law is in the core's registry, its required gains are given, no other law's gains are."""
+    """The law is in the core's registry, its required gains are given, no other law's gains are; a
+    compiled law has its function and no gains."""
+    if c["law"] == COMPILED:
+        if "function" not in c:
+            raise ScenarioError(
+                f"{where}: missing key 'controller.function' (\"laws.py:name\", a file relative to this one, or "
+                f"\"module:name\"), needed by the law 'compiled'",
+                "controller",
+            )
+        for key in GAIN_KEYS:
+            if key in c:
+                raise _fail(where, f"controller.{key}", "does not belong to a compiled law; give its numbers as params")
+        try:
+            load_function(c["function"])
+        except InvalidArgumentError as exc:
+            raise _fail(where, "controller.function", f"{exc}") from None
+        return
+    for key in ("function", "params"):
+        if key in c:
+            raise _fail(where, f"controller.{key}", f"belongs to law = {COMPILED!r} only, not {c['law']!r}")
     spec = LAW_SPECS.get(c["law"])
     if spec is None:
-        raise _fail(where, "controller.law", f"must be one of {', '.join(sorted(LAW_SPECS))}; got {c['law']!r}")
+        laws = ", ".join(sorted([*LAW_SPECS, COMPILED]))
+        raise _fail(where, "controller.law", f"must be one of {laws}; got {c['law']!r}")
     for key in spec.required:
         if key not in c:
             raise ScenarioError(

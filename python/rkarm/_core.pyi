@@ -46,6 +46,7 @@ __all__ = [
     "simulate_batch",
     "solve_adaptive",
     "solve_fixed",
+    "solve_ivp_batch",
 ]
 
 @final

@@ -75,10 +75,11 @@ impl EnsembleRun {
 /// Run `systems[i]` (or `systems[0]` for every run, if there is one) from
 /// `y0[i]` for every i, in parallel. `abort` stops the ensemble (runs not
 /// started are reported as interrupted; a run in progress stops at its next
-/// poll); `done` counts finished runs (for progress bars). An invalid
-/// option fails the whole ensemble before any run; a run that fails
-/// (non-finite state, step size too small, an error of its system) has
-/// status Failed and its message, and the others go on.
+/// poll); `done` counts finished runs (for progress bars). Mismatched
+/// counts and invalid output times fail the whole ensemble before any run;
+/// a run that fails (refused by its driver, a non-finite state, a step size
+/// too small, an error of its system) has status Failed and its message,
+/// and the others go on.
 pub fn solve_ensemble<S: OdeSystem + Clone + Send + Sync>(
     scheme: &Scheme,
     systems: &[S],

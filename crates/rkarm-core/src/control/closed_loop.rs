@@ -13,8 +13,10 @@
 //! FMA, used where the processor has them: [`has_fma`]). The model's
 //! position-dependent work ([`ArmModel::load`]: the planar chain's sin and
 //! cos) is done once per evaluation and shared by the law's model and the
-//! plant where [`ArmModel::shares_loaded`] allows.
+//! plant where [`ArmModel::shares_loaded`] allows. An [`ExternalTorque`] of the
+//! user's own, when given, acts on the plant besides the controller's torque.
 
+use super::external::{self, ExternalTorque};
 use super::law::{apply_limit, Controller, Law, LawScratch};
 use crate::error::{CoreError, Result};
 use crate::integrate::system::OdeSystem;
@@ -43,10 +45,23 @@ pub(crate) struct LoopCore<T: Real, M: ArmModel> {
     pub model_ws: Option<M::Workspace<T>>,
     pub tau: Vec<T>,
     pub tau_hat: Vec<T>,
+    /// A torque of the user's own on the plant (None: the plant's dynamics alone).
+    pub external: Option<ExternalTorque>,
+    /// The external torque at the last evaluation, and the plant's whole torque (applied + external).
+    pub tau_ext: Vec<T>,
+    total: Vec<T>,
+    /// The external torque's inputs and output, one lane at a time.
+    ext_flat: Vec<f64>,
 }
 
 impl<T: Real, M: ArmModel> LoopCore<T, M> {
-    pub fn new((plant, model): (&M, &M), law: Law<T>, limit: Option<Vec<T>>, shortcut: Shortcut) -> LoopCore<T, M> {
+    pub fn new(
+        (plant, model): (&M, &M),
+        law: Law<T>,
+        limit: Option<Vec<T>>,
+        shortcut: Shortcut,
+        external: Option<ExternalTorque>,
+    ) -> LoopCore<T, M> {
         let n = plant.dof();
         LoopCore {
             law,
@@ -58,6 +73,27 @@ impl<T: Real, M: ArmModel> LoopCore<T, M> {
             tau: vec![T::splat(0.0); n],
             // NaN unless the paper's PID, the only law that writes it
             tau_hat: vec![T::splat(f64::NAN); n],
+            external,
+            tau_ext: vec![T::splat(0.0); n],
+            total: vec![T::splat(0.0); n],
+            ext_flat: vec![],
+        }
+    }
+
+    /// theta'' of the plant under the applied torque (`held`, else `self.tau`) and the external
+    /// torque, if any (the caller has loaded the plant's workspace and the time).
+    #[inline(always)]
+    pub fn plant_accelerations(&mut self, plant: &M, theta: &[T], dtheta: &[T], held: Option<&[T]>, ddtheta: &mut [T]) {
+        let applied = held.unwrap_or(&self.tau);
+        match &self.external {
+            None => plant.forward_dynamics_loaded(dtheta, applied, ddtheta, &mut self.ws),
+            Some(e) => {
+                e.torque(self.scratch.t, theta, dtheta, &mut self.tau_ext, &mut self.ext_flat);
+                for ((total, a), e) in self.total.iter_mut().zip(applied).zip(&self.tau_ext) {
+                    *total = *a + *e;
+                }
+                plant.forward_dynamics_loaded(dtheta, &self.total, ddtheta, &mut self.ws);
+            }
         }
     }
 
@@ -100,7 +136,7 @@ impl<T: Real, M: ArmModel> LoopCore<T, M> {
             }
             Shortcut::None => {
                 self.command(model, x, theta, dtheta);
-                plant.forward_dynamics_loaded(dtheta, &self.tau, ddtheta, &mut self.ws);
+                self.plant_accelerations(plant, theta, dtheta, None, ddtheta);
             }
         }
     }
@@ -120,9 +156,11 @@ pub(crate) enum Shortcut {
 }
 
 impl Shortcut {
-    /// The shortcut of `controller` on `plant`, if any.
-    fn of<M: ArmModel>(controller: &Controller<M>, plant: &M) -> Shortcut {
-        let nominal = controller.torque_limit.is_none() && controller.model.as_ref().is_none_or(|m| m == plant);
+    /// The shortcut of `controller` on `plant`, if any (none under an external torque, which the
+    /// shortcuts' algebra leaves out).
+    fn of<M: ArmModel>(controller: &Controller<M>, plant: &M, external: bool) -> Shortcut {
+        let nominal =
+            !external && controller.torque_limit.is_none() && controller.model.as_ref().is_none_or(|m| m == plant);
         match controller.law {
             Law::PaperPid { .. } if nominal => Shortcut::PaperPid,
             Law::PdGravity { .. } if nominal => Shortcut::GravityCancelled,
@@ -150,21 +188,44 @@ pub struct ClosedLoop<M: ArmModel = PlanarChain> {
 
 impl<M: ArmModel> ClosedLoop<M> {
     pub fn new(plant: M, controller: Controller<M>) -> Result<ClosedLoop<M>> {
-        let n = plant.dof();
-        controller.validate(n)?;
+        controller.validate(plant.dof())?;
         let model = controller.model.clone().unwrap_or_else(|| plant.clone());
-        let shortcut = Shortcut::of(&controller, &plant);
-        let law = Law::pack::<1>(&[&controller.law]).expect("one law packs with itself");
-        let limit = controller.torque_limit.as_ref().map(|l| as_lanes(l).to_vec());
-        let core = LoopCore::new((&plant, &model), law, limit, shortcut);
+        let core = Self::core((&plant, &model), &controller, None);
         Ok(ClosedLoop { plant, controller, model, held: None, max_rate: DEFAULT_MAX_RATE, core, fma: has_fma() })
     }
 
-    /// This loop with another law of the same plant, reference, limits and
-    /// model (a batch's gain sets: one loop built, the others copied from it).
+    fn core(
+        (plant, model): (&M, &M),
+        controller: &Controller<M>,
+        external: Option<ExternalTorque>,
+    ) -> LoopCore<Lanes<1>, M> {
+        let shortcut = Shortcut::of(controller, plant, external.is_some());
+        let law = Law::pack::<1>(&[&controller.law]).expect("one law packs with itself");
+        let limit = controller.torque_limit.as_ref().map(|l| as_lanes(l).to_vec());
+        LoopCore::new((plant, model), law, limit, shortcut, external)
+    }
+
+    /// This loop with another law of the same plant, reference, limits,
+    /// model and external torque (a batch's gain sets: one loop built, the
+    /// others copied from it).
     pub fn with_law(&self, law: Law) -> Result<ClosedLoop<M>> {
         let controller = Controller { law, ..self.controller.clone() };
-        Ok(ClosedLoop::new(self.plant.clone(), controller)?.with_max_rate(self.max_rate))
+        let mut other = ClosedLoop::new(self.plant.clone(), controller)?.with_max_rate(self.max_rate);
+        if let Some(e) = self.external() {
+            other = other.with_external_torque(e.clone());
+        }
+        Ok(other)
+    }
+
+    /// This loop with `external` acting on the plant besides the controller's torque.
+    pub fn with_external_torque(mut self, external: ExternalTorque) -> ClosedLoop<M> {
+        self.core = Self::core((&self.plant, &self.model), &self.controller, Some(external));
+        self
+    }
+
+    /// The torque of the user's own on the plant, if any.
+    pub fn external(&self) -> Option<&ExternalTorque> {
+        self.core.external.as_ref()
     }
 
     /// Joint rates above `max_rate` stop the run as diverged.
@@ -271,27 +332,29 @@ impl<M: ArmModel> ClosedLoop<M> {
         }
         // the law has just evaluated the reference at t
         out.reference.copy_from_slice(as_f64(&self.core.scratch.qd));
-        let dtheta = &u[2 * self.n()..];
+        let state = &u[self.n()..];
         #[cfg(target_arch = "x86_64")]
         if self.fma {
             // SAFETY: the processor has AVX2 and FMA (checked just above)
-            unsafe { self.plant_fma(dtheta, &out.tau, &mut out.ddtheta) };
-            return Ok(());
+            unsafe { self.plant_fma(state, &out.tau, &mut out.ddtheta) };
+            return self.check_external_torque(t, u);
         }
-        self.plant_checked(dtheta, &out.tau, &mut out.ddtheta);
-        Ok(())
+        self.plant_checked(state, &out.tau, &mut out.ddtheta);
+        self.check_external_torque(t, u)
     }
 
-    /// The plant's theta'' under tau (trig loaded).
+    /// The plant's theta'' under tau and any external torque at `state` = [theta, theta']
+    /// (trig and time loaded).
     #[inline(always)]
-    fn plant_checked(&mut self, dtheta: &[f64], tau: &[f64], ddtheta: &mut [f64]) {
-        self.plant.forward_dynamics_loaded(as_lanes(dtheta), as_lanes(tau), as_lanes_mut(ddtheta), &mut self.core.ws);
+    fn plant_checked(&mut self, state: &[f64], tau: &[f64], ddtheta: &mut [f64]) {
+        let (theta, dtheta) = as_lanes(state).split_at(self.n());
+        self.core.plant_accelerations(&self.plant, theta, dtheta, Some(as_lanes(tau)), as_lanes_mut(ddtheta));
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn plant_fma(&mut self, dtheta: &[f64], tau: &[f64], ddtheta: &mut [f64]) {
-        self.plant_checked(dtheta, tau, ddtheta);
+    unsafe fn plant_fma(&mut self, state: &[f64], tau: &[f64], ddtheta: &mut [f64]) {
+        self.plant_checked(state, tau, ddtheta);
     }
 
     /// The right-hand side once the state is checked (every slice of its length).
@@ -306,7 +369,7 @@ impl<M: ArmModel> ClosedLoop<M> {
         self.load(t, theta);
         let (x, theta, dtheta, ddtheta) = (as_lanes(x), as_lanes(theta), as_lanes(dtheta), as_lanes_mut(ddtheta));
         match &self.held {
-            Some(h) => self.plant.forward_dynamics_loaded(dtheta, as_lanes(h), ddtheta, &mut self.core.ws),
+            Some(h) => self.core.plant_accelerations(&self.plant, theta, dtheta, Some(as_lanes(h)), ddtheta),
             None => self.core.accelerations((&self.plant, &self.model), x, theta, dtheta, ddtheta),
         }
         for i in 0..n {
@@ -377,14 +440,29 @@ impl<M: ArmModel> OdeSystem for ClosedLoop<M> {
         if self.fma {
             // SAFETY: the processor has AVX2 and FMA (checked just above)
             unsafe { self.rhs_fma(t, u, du) };
-            return self.check_compiled_torque(t, u);
+        } else {
+            self.rhs_checked(t, u, du);
         }
+        #[cfg(not(target_arch = "x86_64"))]
         self.rhs_checked(t, u, du);
-        self.check_compiled_torque(t, u)
+        self.check_compiled_torque(t, u)?;
+        self.check_external_torque(t, u)
     }
 }
 
 impl<M: ArmModel> ClosedLoop<M> {
+    /// The external torque must be finite too (an error of the user's code, as a law's).
+    fn check_external_torque(&self, t: f64, u: &[f64]) -> Result<()> {
+        if self.core.external.is_none() {
+            return Ok(());
+        }
+        let tau_ext = as_f64(&self.core.tau_ext);
+        match tau_ext.iter().position(|v| !v.is_finite()) {
+            None => Ok(()),
+            Some(i) => Err(external::non_finite(t, i, tau_ext[i], u)),
+        }
+    }
+
     /// A compiled law's torque must be finite: a NaN or an infinity from a finite state is an
     /// error of the user's code, named as such (the drivers would report only its consequence,
     /// a non-finite state).

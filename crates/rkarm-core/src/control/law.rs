@@ -205,12 +205,32 @@ impl CompiledLaw {
         Ok(CompiledLaw { fun, params: vec![params] })
     }
 
-    /// Lane r's torque from the law's inputs `flat` (6n values, then n for tau).
+    /// Lane r's torque from the inputs at the front of `flat` (`k` vectors of n values, then n
+    /// for tau).
     #[inline]
-    fn call(&self, t: f64, r: usize, flat: &mut [f64], n: usize) {
-        let (inputs, tau) = flat.split_at_mut(6 * n);
-        // SAFETY: `new`'s contract; inputs hold 6n values, tau n, params its own
+    pub(crate) fn call(&self, t: f64, r: usize, flat: &mut [f64], k: usize, n: usize) {
+        let (inputs, tau) = flat.split_at_mut(k * n);
+        // SAFETY: `new`'s contract; inputs hold kn values, tau n, params its own
         unsafe { (self.fun)(t, inputs.as_ptr(), tau.as_mut_ptr(), self.params[r].as_ptr()) }
+    }
+
+    /// The same function's calls of N runs as one, each lane with its run's parameters (None if
+    /// the functions differ).
+    pub(crate) fn pack(calls: &[&CompiledLaw]) -> Option<CompiledLaw> {
+        let fun = calls.first()?.fun;
+        let mut params = Vec::with_capacity(calls.len());
+        for c in calls {
+            if c.fun as usize != fun as usize {
+                return None;
+            }
+            params.extend(c.params.iter().cloned());
+        }
+        Some(CompiledLaw { fun, params })
+    }
+
+    /// Whether `other` calls the same function (whatever its parameters).
+    pub(crate) fn same_function(&self, other: &CompiledLaw) -> bool {
+        self.fun as usize == other.fun as usize
     }
 }
 
@@ -404,16 +424,11 @@ impl Law {
     /// if the kinds or the numbers of joints differ).
     pub fn pack<const N: usize>(laws: &[&Law; N]) -> Option<Law<Lanes<N>>> {
         let first = laws[0];
-        if let Law::Compiled(c) = first {
+        if let Law::Compiled(_) = first {
             // one function, each lane with its run's parameters
-            let mut params = Vec::with_capacity(N);
-            for law in laws {
-                match law {
-                    Law::Compiled(l) if l.fun as usize == c.fun as usize => params.extend(l.params.iter().cloned()),
-                    _ => return None,
-                }
-            }
-            return Some(Law::Compiled(CompiledLaw { fun: c.fun, params }));
+            let calls: Option<Vec<&CompiledLaw>> =
+                laws.iter().map(|l| if let Law::Compiled(c) = l { Some(c) } else { None }).collect();
+            return CompiledLaw::pack(&calls?).map(Law::Compiled);
         }
         let n = first.gains().first().map_or(0, |g| g.len());
         let same = laws.iter().all(|l| l.spec() == first.spec() && l.gains().iter().all(|g| g.len() == n));
@@ -495,7 +510,7 @@ impl<T: Real> Law<T> {
                             flat[k * n + i] = v[i].lane(r);
                         }
                     }
-                    c.call(s.t, r, flat, n);
+                    c.call(s.t, r, flat, 6, n);
                     for i in 0..n {
                         tau[i].set_lane(r, flat[6 * n + i]);
                     }

@@ -12,7 +12,8 @@
 //! values laid out as lanes (`PackSystem`).
 //!
 //! A pack is used when every run of it is continuous (no sampling), on the
-//! same plant and controller model, under the same law kind with the same
+//! same plant and controller model (and external torque function, if any;
+//! each lane keeps its run's parameters), under the same law kind with the same
 //! limits' presence and divergence threshold, stepped by an explicit tableau
 //! at a fixed h, with records (if any) on the step grid. Anything a pack
 //! cannot reproduce exactly is left to the one-by-one path: a run that
@@ -25,6 +26,7 @@
 
 use super::batch::{BatchOptions, BatchRun};
 use super::closed_loop::{ClosedLoop, LoopCore, Shortcut};
+use super::external::ExternalTorque;
 use super::law::Law;
 use super::metrics::MetricsAccumulator;
 use super::reference::Reference;
@@ -293,6 +295,11 @@ impl<'a, const N: usize, L: LinkCount, M: ArmModel> Pack<'a, N, L, M> {
                 && l.shortcut() == first.shortcut()
                 && l.controller().period.is_none()
                 && !l.is_held()
+                && match (l.external(), first.external()) {
+                    (None, None) => true,
+                    (Some(e), Some(f)) => e.same_function(f),
+                    _ => false,
+                }
         };
         if !loops.iter().all(fits) {
             return None;
@@ -304,7 +311,9 @@ impl<'a, const N: usize, L: LinkCount, M: ArmModel> Pack<'a, N, L, M> {
             // a run without a limit clamps at infinity: the same numbers
             (0..n).map(|i| Lanes(std::array::from_fn(|r| limits[r].map_or(f64::INFINITY, |l| l[i])))).collect()
         });
-        let core = LoopCore::new((first.plant(), first.model()), law, limit, first.shortcut());
+        let externals: Option<Vec<&ExternalTorque>> = loops.iter().map(|l| l.external()).collect();
+        let external = externals.and_then(|e| ExternalTorque::pack(&e));
+        let core = LoopCore::new((first.plant(), first.model()), law, limit, first.shortcut(), external);
         let reference = |r: usize| &loops[r].controller().reference;
         let shared_reference = (1..N).all(|r| reference(r) == reference(0));
         let q = std::array::from_fn(|_| vec![0.0; n]);

@@ -422,22 +422,28 @@ fn a_compiled_law_runs_as_the_builtin_law_it_writes_bit_for_bit() {
     let theirs = run(Controller::new(builtin, target.clone()), &u0(), 2.0, 0.01);
     assert_eq!((&ours.u, &ours.tau), (&theirs.u, &theirs.tau));
     // a batch of compiled laws with their own parameters, packed or not, equals the runs alone
-    use std::sync::atomic::{AtomicBool, AtomicUsize};
     let loops: Vec<ClosedLoop> = (0..13)
         .map(|r| {
             let law = compiled(30.0 + 5.0 * r as f64, 15.0, 2.0);
             ClosedLoop::new(three_link(), Controller::new(law, target.clone())).unwrap()
         })
         .collect();
+    assert_batch_is_its_runs_alone(&loops);
+}
+
+/// A batch of `loops` (from u0 over 1 s; 13 runs make a full pack and a remainder) gives
+/// each run's final state bit for bit as the run alone, and the runs differ.
+fn assert_batch_is_its_runs_alone(loops: &[ClosedLoop]) {
+    use std::sync::atomic::{AtomicBool, AtomicUsize};
     let stepping = Stepping::Fixed { h: 0.01 };
     let opts = BatchOptions { span: (0.0, 1.0), stepping: &stepping, t_eval: None, threads: 2 };
-    let runs =
-        simulate_batch(&rk4(), &loops, &vec![u0(); 13], &opts, &AtomicBool::new(false), &AtomicUsize::new(0)).unwrap();
+    let u0s = vec![u0(); loops.len()];
+    let runs = simulate_batch(&rk4(), loops, &u0s, &opts, &AtomicBool::new(false), &AtomicUsize::new(0)).unwrap();
     for (sys, batch) in loops.iter().zip(&runs) {
         let alone = simulate(&rk4(), &mut sys.clone(), (0.0, 1.0), &u0(), &stepping, None, &mut |_| true).unwrap();
         assert_eq!(batch.u_end, alone.u_end);
     }
-    assert_ne!(runs[0].u_end, runs[12].u_end);
+    assert_ne!(runs[0].u_end, runs[loops.len() - 1].u_end);
 }
 
 #[test]
@@ -447,4 +453,100 @@ fn a_compiled_law_writing_nan_stops_the_run_with_a_message_and_keeps_it() {
     assert_eq!(traj.status, Some(Status::Failed));
     assert!(traj.message.contains("compiled law wrote NaN into tau[0]"), "{}", traj.message);
     assert!(traj.t.last().is_some_and(|&t| (0.49..=0.5 + 1e-12).contains(&t)), "{:?}", traj.t.last());
+}
+
+/// tau_ext = -(k theta + b theta') with p = [k, b] for every joint: a spring and a damper on each
+/// joint, written as the built-in PID's arithmetic toward 0 (so the two agree bit for bit).
+unsafe extern "C" fn spring_damper(_t: f64, s: *const f64, tau: *mut f64, p: *const f64) {
+    let n = 3;
+    let (s, tau, p) = unsafe {
+        (std::slice::from_raw_parts(s, 2 * n), std::slice::from_raw_parts_mut(tau, n), std::slice::from_raw_parts(p, 2))
+    };
+    for i in 0..n {
+        tau[i] = p[0].mul_add(-s[i], p[1] * -s[n + i]);
+    }
+}
+
+/// An external torque that writes NaN into joint 2 once t passes 0.5.
+unsafe extern "C" fn external_nan_late(t: f64, _s: *const f64, tau: *mut f64, _p: *const f64) {
+    for i in 0..3 {
+        unsafe { *tau.add(i) = if t > 0.5 && i == 1 { f64::NAN } else { 0.0 } };
+    }
+}
+
+fn spring(k: f64, b: f64) -> ExternalTorque {
+    unsafe { ExternalTorque::new(spring_damper, vec![k, b]) }.unwrap()
+}
+
+fn zero_pid() -> Law {
+    Law::Pid { kp: vec![0.0; 3], kd: vec![0.0; 3], ki: vec![0.0; 3] }
+}
+
+fn run_loop(sys: &ClosedLoop, t1: f64) -> Trajectory {
+    simulate(&rk4(), &mut sys.clone(), (0.0, t1), &u0(), &Stepping::Fixed { h: 0.01 }, None, &mut |_| true).unwrap()
+}
+
+/// The independent fact: a spring-damper on the plant is the PD law toward 0 that commands the
+/// same torque, so an external spring under a zero law moves the arm as that law does, bit for
+/// bit; the recorded (applied) torque is the controller's alone, zero.
+#[test]
+fn an_external_torque_acts_as_the_law_that_commands_it() {
+    let target = Reference::SetPoint(vec![0.0; 3]);
+    let pd = Law::Pid { kp: vec![40.0; 3], kd: vec![6.0; 3], ki: vec![0.0; 3] };
+    let by_law = run_loop(&ClosedLoop::new(three_link(), Controller::new(pd, target.clone())).unwrap(), 2.0);
+    let plain = ClosedLoop::new(three_link(), Controller::new(zero_pid(), target.clone())).unwrap();
+    let by_plant = run_loop(&plain.clone().with_external_torque(spring(40.0, 6.0)), 2.0);
+    assert_eq!((&by_plant.u, &by_plant.ddtheta), (&by_law.u, &by_law.ddtheta));
+    assert!(by_plant.tau.iter().all(|&t| t == 0.0));
+    assert!(by_law.tau.iter().any(|&t| t.abs() > 1.0));
+    // without it the arm falls freely: the term did act
+    assert_ne!(run_loop(&plain, 2.0).u_end, by_plant.u_end);
+    // a sampled controller holds its torque while the external one acts at every stage
+    let mut sampled = Controller::new(zero_pid(), target);
+    sampled.period = Some(0.05);
+    let held = run_loop(&ClosedLoop::new(three_link(), sampled).unwrap().with_external_torque(spring(40.0, 6.0)), 2.0);
+    let last = &by_law.u_end;
+    let diff = held.u_end.iter().zip(last).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(diff < 1e-12, "{diff}");
+}
+
+/// The paper's PID skips the mass matrix only without an external torque: with one that writes
+/// zero it follows its general path, and agrees with the fast path to rounding.
+#[test]
+fn the_paper_pid_under_a_zero_external_torque_takes_the_general_path() {
+    let fast = ClosedLoop::new(three_link(), paper_pid(vec![HALF_PI, 0.0, 0.0])).unwrap();
+    let general = fast.clone().with_external_torque(spring(0.0, 0.0));
+    assert_eq!(general.shortcut(), super::closed_loop::Shortcut::None);
+    let (a, b) = (run_loop(&fast, 3.0), run_loop(&general, 3.0));
+    let diff = a.u.iter().zip(&b.u).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    assert!(diff < 1e-9, "{diff}");
+    let stiff = run_loop(&fast.with_external_torque(spring(50.0, 0.0)), 3.0);
+    assert!((stiff.u_end[3] - a.u_end[3]).abs() > 1e-3);
+}
+
+/// Runs with their own external parameters share SIMD packs and equal the runs alone, bit for bit;
+/// a batch's other law keeps the external torque.
+#[test]
+fn a_batch_under_external_torques_equals_its_runs_alone() {
+    let target = Reference::SetPoint(vec![HALF_PI, 0.0, 0.0]);
+    let loops: Vec<ClosedLoop> = (0..13)
+        .map(|r| {
+            let c = Controller::new(compiled(60.0, 20.0, 5.0), target.clone());
+            ClosedLoop::new(three_link(), c).unwrap().with_external_torque(spring(5.0 * r as f64, 1.0))
+        })
+        .collect();
+    assert_batch_is_its_runs_alone(&loops);
+    let other = loops[12].with_law(zero_pid()).unwrap();
+    assert_eq!(other.external(), loops[12].external());
+}
+
+#[test]
+fn an_external_torque_writing_nan_stops_the_run_with_a_message_and_keeps_it() {
+    let plain = ClosedLoop::new(three_link(), Controller::new(zero_pid(), Reference::SetPoint(vec![0.0; 3]))).unwrap();
+    let nan = unsafe { ExternalTorque::new(external_nan_late, vec![]) }.unwrap();
+    let traj = run_loop(&plain.with_external_torque(nan), 2.0);
+    assert_eq!(traj.status, Some(Status::Failed));
+    assert!(traj.message.contains("external torque wrote NaN into tau_ext[1]"), "{}", traj.message);
+    assert!(traj.t.last().is_some_and(|&t| (0.49..=0.5 + 1e-12).contains(&t)), "{:?}", traj.t.last());
+    assert!(unsafe { ExternalTorque::new(external_nan_late, vec![f64::NAN]) }.is_err());
 }

@@ -555,3 +555,193 @@ def test_a_sweep_over_a_compiled_laws_parameters(tmp_path) -> None:
     for k, p in enumerate(values):
         alone = sc.with_overrides({"controller.params": p}).simulate()
         assert [table[f"final_theta_{i + 1}"][k] for i in range(3)] == alone.theta[-1].tolist()
+
+
+# external torques: a torque of the user's own on the plant (rkarm.control.ExternalTorque)
+
+
+def spring_damper(t, theta, dtheta, p):
+    return -p[0] * theta - p[1] * dtheta
+
+
+def spring_damper_inplace(t, theta, dtheta, tau, p):
+    for i in range(theta.size):
+        tau[i] = -p[0] * theta[i] - p[1] * dtheta[i]
+
+
+ZERO_PID = {"kp": 0.0, "kd": 0.0, "ki": 0.0}
+
+
+def test_an_external_torque_moves_the_arm_as_the_law_that_commands_it() -> None:
+    # the independent fact: a spring-damper on the plant is the PD law toward 0 commanding the same torque
+    target = (0.0, 0.0, 0.0)
+    by_law = rkarm.simulate(
+        ARM, rkarm.control.PID(target, kp=40.0, kd=6.0), (0, 2), theta0=THETA0, method="RK4", h=0.005
+    )
+    for fun in (spring_damper, spring_damper_inplace):
+        ext = rkarm.control.ExternalTorque(fun, params=(40.0, 6.0))
+        ours = rkarm.simulate(
+            ARM,
+            rkarm.control.PID(target, **ZERO_PID),
+            (0, 2),
+            theta0=THETA0,
+            method="RK4",
+            h=0.005,
+            external_torque=ext,
+        )
+        assert ours.status == 0
+        assert np.abs(ours.theta - by_law.theta).max() < 1e-11
+        assert np.abs(ours.ddtheta - by_law.ddtheta).max() < 1e-8
+        assert not ours.tau.any()  # the recorded torque is the controller's alone
+    # between a sampled controller's samples the external torque still acts at every stage
+    sampled = rkarm.control.PID(target, period=0.05, **ZERO_PID)
+    ext = rkarm.control.ExternalTorque(spring_damper, params=(40.0, 6.0))
+    held = rkarm.simulate(ARM, sampled, (0, 2), theta0=THETA0, method="RK4", h=0.005, external_torque=ext)
+    assert np.abs(held.theta[-1] - by_law.theta[-1]).max() < 1e-10
+    # Controller.system takes it too, for rkarm.solve_ivp
+    sys = rkarm.control.PID(target, **ZERO_PID).system(ARM, external_torque=ext)
+    u0 = np.concatenate([np.zeros(3), THETA0, np.zeros(3)])
+    r = rkarm.solve_ivp(sys, (0, 2), u0, method="RK4", h=0.005)
+    assert np.abs(r.y[3:6, -1] - by_law.theta[-1]).max() < 1e-11
+
+
+def viscous(t, theta, dtheta, p):
+    return -p[0] * dtheta + p[1] * np.sin(p[2] * t)
+
+
+def test_an_external_torque_against_scipy_on_the_closed_loop_in_numpy() -> None:
+    # the closed loop written out with the plant's torque tau + tau_ext, integrated by SciPy at tight tolerance;
+    # PD + gravity, whose fast path (no mass matrix) must step aside for the external torque
+    p = (2.0, 3.0, 5.0)
+    law = rkarm.control.PDGravity(TARGET, kp=40.0, kd=12.0)
+    ext = rkarm.control.ExternalTorque(viscous, params=p)
+    ours = rkarm.simulate(ARM, law, (0, 2), theta0=THETA0, rtol=1e-11, atol=1e-11, t_eval=[2.0], external_torque=ext)
+
+    def loop(t, u):
+        th, w = u[3:6], u[6:]
+        tau = 40.0 * (np.array(TARGET) - th) - 12.0 * w + ARM.gravity(th)
+        tau_ext = viscous(t, th, w, np.array(p))
+        return np.concatenate([np.array(TARGET) - th, w, ARM.forward_dynamics(th, w, tau + tau_ext)])
+
+    u0 = np.concatenate([np.zeros(3), THETA0, np.zeros(3)])
+    ref = scipy.integrate.solve_ivp(loop, (0, 2), u0, method="DOP853", rtol=1e-12, atol=1e-12)
+    assert np.abs(ours.theta[-1] - ref.y[3:6, -1]).max() < 1e-8
+    alone = rkarm.simulate(ARM, law, (0, 2), theta0=THETA0, rtol=1e-11, atol=1e-11, t_eval=[2.0])
+    assert np.abs(alone.theta[-1] - ours.theta[-1]).max() > 1e-4  # it did act
+
+
+def test_a_hand_compiled_external_torque_and_bad_ones() -> None:
+    @numba.cfunc(_sig())
+    def damper(t, s, tau, p):  # pragma: no cover (compiled)
+        for i in range(3):
+            tau[i] = -p[0] * s[3 + i]
+
+    law = rkarm.control.PID(TARGET, kp=60.0, kd=20.0)
+    ours = rkarm.simulate(
+        ARM, law, (0, 2), theta0=THETA0, h=0.005, external_torque=rkarm.control.ExternalTorque(damper, (4.0,))
+    )
+    theirs = rkarm.simulate(ARM, rkarm.control.PID(TARGET, kp=60.0, kd=24.0), (0, 2), theta0=THETA0, h=0.005)
+    assert np.abs(ours.theta - theirs.theta).max() < 1e-11  # a damper b on the plant adds b to Kd
+
+    def late_nan(t, theta, dtheta, p):
+        return np.sqrt(p[0] - t) * dtheta + np.log(p[0] - t + 1.0) * 0.0 * theta
+
+    with pytest.warns(RuntimeWarning, match="external torque wrote NaN"):
+        bad = rkarm.simulate(
+            ARM, law, (0, 2), theta0=THETA0, h=0.01, external_torque=rkarm.control.ExternalTorque(late_nan, (1.0,))
+        )
+    assert bad.status == -1 and "tau_ext[0]" in bad.message and 0.9 < bad.t[-1] <= 1.0
+
+    def wrong_size(t, theta, dtheta, p):
+        return theta[:2]
+
+    with pytest.raises(ShapeError, match=r"external torque returned shape \(2,\) at rest; it must return \(3,\)"):
+        rkarm.simulate(
+            ARM, law, (0, 1), theta0=THETA0, h=0.01, external_torque=rkarm.control.ExternalTorque(wrong_size)
+        )
+    with pytest.raises(InvalidArgumentError, match=r"it must take \(t, theta, dtheta, p\)"):
+        rkarm.simulate(ARM, law, (0, 1), theta0=THETA0, h=0.01, external_torque=rkarm.control.ExternalTorque(pid_law))
+    with pytest.raises(InvalidArgumentError, match="fun must be a function"):
+        rkarm.control.ExternalTorque(3.0)
+    with pytest.raises(InvalidArgumentError, match=r"expected an rkarm\.control\.ExternalTorque"):
+        rkarm.simulate(ARM, law, (0, 1), theta0=THETA0, h=0.01, external_torque=spring_damper)
+    with pytest.raises(InvalidArgumentError, match="must be finite"):
+        rkarm.simulate(
+            ARM, law, (0, 1), theta0=THETA0, h=0.01, external_torque=rkarm.control.ExternalTorque(damper, (np.nan,))
+        )
+
+
+def test_an_external_torque_on_a_tree_acts_as_the_law_that_commands_it() -> None:
+    # a URDF arm (the shipped PUMA 560): the same fact as on the planar chain, joint coordinates for angles
+    sc = rkarm.load_scenario("puma560-pd-gravity")
+    arm = sc.chain
+    n = arm.n
+    target = np.zeros(n)
+    theta0 = np.full(n, 0.2)
+    zero = rkarm.control.PID(target, kp=0.0, kd=0.0, ki=0.0)
+    ext = rkarm.control.ExternalTorque(spring_damper, params=(1.0, 0.05))  # the wrist is light: soft
+    ours = rkarm.simulate(arm, zero, (0, 0.5), theta0=theta0, h=0.002, external_torque=ext)
+    theirs = rkarm.simulate(arm, rkarm.control.PID(target, kp=1.0, kd=0.05), (0, 0.5), theta0=theta0, h=0.002)
+    assert ours.status == 0 and np.abs(ours.theta - theirs.theta).max() < 1e-10
+    falling = rkarm.simulate(arm, zero, (0, 0.5), theta0=theta0, h=0.002)
+    assert np.abs(falling.theta[-1] - ours.theta[-1]).max() > 1e-3  # it did act
+
+
+EXTERNAL_FILE = """
+def spring(t, theta, dtheta, p):
+    return -p[0] * theta - p[1] * dtheta
+"""
+
+ZERO_LAW = 'law = "pid"\nkp = 0.0\nkd = 0.0\nki = 0.0'
+
+
+def _external_files(tmp_path, table: str, controller: str = ZERO_LAW):
+    path = _scenario_files(tmp_path, controller)
+    (tmp_path / "plant").mkdir(exist_ok=True)
+    (tmp_path / "plant" / "spring.py").write_text(EXTERNAL_FILE)
+    path.write_text(path.read_text().replace("theta = [1.5707963267948966, 0.3, -0.2]", "theta = [0.0, 0.0, 0.0]"))
+    path.write_text(path.read_text() + "\n" + table)
+    return path
+
+
+def test_a_scenario_file_names_an_external_torque(tmp_path, monkeypatch) -> None:
+    import rkarm.sweep
+
+    path = _external_files(tmp_path, '[external_torque]\nfunction = "plant/spring.py:spring"\nparams = [40.0, 6.0]')
+    monkeypatch.chdir("/")  # the function's file is found relative to the scenario file
+    sc = rkarm.load_scenario(path)
+    assert isinstance(sc.external_torque, rkarm.control.ExternalTorque)
+    ours = sc.simulate()
+    by_law = rkarm.simulate(ARM, rkarm.control.PID((0.0, 0.0, 0.0), kp=40.0, kd=6.0), (0, 2), theta0=THETA0, h=0.005)
+    assert np.abs(ours.theta - by_law.theta).max() < 1e-11
+    # a batch and a sweep over its parameters: each run as the run alone
+    values = [[10.0, 2.0], [40.0, 6.0], [80.0, 3.0]]
+    batch = rkarm.simulate_batch(sc, {"external_torque.params": values})
+    alone = [sc.with_overrides({"external_torque.params": p}).simulate() for p in values]
+    for k, run in enumerate(alone):
+        assert np.array_equal(batch.final_theta[k], run.theta[-1])
+        assert batch.metrics["peak_torque"][k].max() == 0.0  # the controller's torque, not the world's
+    assert np.array_equal(batch.final_theta[1], ours.theta[-1])
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text(f'base = "compiled.toml"\n[[parameter]]\nkey = "external_torque.params"\nvalues = {values}\n')
+    table = rkarm.sweep.run_sweep(sweep, tmp_path / "out", progress=False).table()
+    for k, run in enumerate(alone):
+        assert [table[f"final_theta_{i + 1}"][k] for i in range(3)] == run.theta[-1].tolist()
+    # and a gain study under it keeps it
+    gains = rkarm.simulate_batch(sc, {"controller.kp": [0.0, 5.0]})
+    assert np.array_equal(gains.final_theta[0], ours.theta[-1])
+
+
+@pytest.mark.parametrize(
+    ("table", "match"),
+    [
+        ("[external_torque]\nparams = [1.0]", "missing key 'external_torque.function'"),
+        ('[external_torque]\nfunction = "plant/none.py:spring"', "plant/none.py: cannot read the file"),
+        ('[external_torque]\nfunction = "plant/spring.py:damper"', "has no function 'damper'"),
+        ('[external_torque]\nfunction = "plant/spring.py:spring"\nparams = [1.0, inf]', "entry 1 is inf"),
+        ('[external_torque]\nfunction = "plant/spring.py:spring"\nkp = 1.0', "external_torque"),
+    ],
+)
+def test_a_bad_external_torque_in_a_file_is_named(tmp_path, table: str, match: str) -> None:
+    with pytest.raises(rkarm.scenarios.ScenarioError, match=match):
+        rkarm.load_scenario(_external_files(tmp_path, table))

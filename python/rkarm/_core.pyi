@@ -342,6 +342,7 @@ class CoreClosedLoop:
         model: CorePlanarChain | CoreRigidBodyTree | None = None,
         max_rate: float = ...,
         compiled: tuple[int, list[float]] | None = None,
+        external: tuple[int, list[float]] | None = None,
     ) -> CoreClosedLoop: ...
     def with_gains(self, gains: dict[str, NDArray[np.float64]]) -> list[CoreClosedLoop]: ...
     @property

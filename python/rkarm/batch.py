@@ -277,7 +277,7 @@ def _scenario_runs(base: Scenario, runs: list[dict[str, Any]]) -> _Runs:
     first = scenarios[0]
     if any(sc.n != first.n or sc.t_span != first.t_span for sc in scenarios):
         raise InvalidArgumentError("overrides: every run of a batch needs the same number of links and time span")
-    loops = [sc.controller._core_loop(sc.chain, sc.theta0) for sc in scenarios]
+    loops = [sc.core_loop() for sc in scenarios]
     return first, loops, np.array([sc.initial_state for sc in scenarios])
 
 
@@ -306,7 +306,7 @@ def _gain_runs(base: Scenario, overrides: Any, runs: list[dict[str, Any]]) -> _R
         if a is None:
             return None
         gains[name] = a
-    loops = base.controller._core_loop(base.chain, base.theta0).with_gains(gains)
+    loops = base.core_loop().with_gains(gains)
     return base, loops, np.tile(base.initial_state, (len(runs), 1))
 
 

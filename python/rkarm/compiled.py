@@ -359,29 +359,46 @@ def _module_from_file(path: str, stamp: int) -> Any:
     return module
 
 
+#: The arguments of the Python functions compiled for the core, by the number of input vectors the C
+#: function's input holds (a right-hand side's y; an external torque's; a law's), the output (if written in
+#: place) going before p.
+_ARGUMENTS = {1: "(t, y, p)", 2: "(t, theta, dtheta, p)", 6: "(t, theta, dtheta, theta_d, dtheta_d, ddtheta_d, x, p)"}
+
+
 @functools.cache
 def compiled_law(fun: Callable[..., Any], n: int, m: int) -> Any:
     """The numba cfunc of the control law ``fun`` (rkarm.control.CompiledLaw) for n joints and m
     parameters, compiled once per (fun, n, m) and kept for the process (the core calls it by address).
     Checked first by one call from Python, so that a wrong output shape is an error rather than memory
     written out of bounds."""
+    return _compiled_torque(fun, n, m, 6, "the law")
+
+
+@functools.cache
+def compiled_external_torque(fun: Callable[..., Any], n: int, m: int) -> Any:
+    """The numba cfunc of the external torque ``fun(t, theta, dtheta, p)`` (rkarm.control.ExternalTorque)
+    for n joints and m parameters, checked and kept as :func:`compiled_law`'s."""
+    return _compiled_torque(fun, n, m, 2, "the external torque")
+
+
+def _compiled_torque(fun: Callable[..., Any], n: int, m: int, parts: int, what: str) -> Any:
     numba = _numba()
-    inplace = _arity(fun, "fun") == 9
+    inplace = _arity(fun, "fun") == parts + 3
     z, p = np.zeros(n), np.zeros(m)
     try:
         if inplace:
             out = np.full(n, np.nan)
-            fun(0.0, z, z, z, z, z, z, out, p)
+            fun(0.0, *[z] * parts, out, p)
         else:
-            out = np.asarray(fun(0.0, z, z, z, z, z, z, p), dtype=np.float64)
+            out = np.asarray(fun(0.0, *[z] * parts, p), dtype=np.float64)
     except Exception as e:  # the user's function, called once from Python: any error is its own
         raise InvalidArgumentError(
-            f"fun: calling the law at rest (t = 0, every input 0, p = {m} zeros) failed ({type(e).__name__}: {e}); "
-            f"it must take (t, theta, dtheta, theta_d, dtheta_d, ddtheta_d, x, p) and return {n} numbers"
+            f"fun: calling {what} at rest (t = 0, every input 0, p = {m} zeros) failed ({type(e).__name__}: {e}); "
+            f"it must take {_ARGUMENTS[parts]} and return {n} numbers"
         ) from None
     if out.shape != (n,):
-        raise ShapeError(f"fun: the law returned shape {out.shape} at rest; it must return ({n},), one per joint")
-    return _cfunc(numba, fun, (6, n), m, inplace, "fun", (n,))
+        raise ShapeError(f"fun: {what} returned shape {out.shape} at rest; it must return ({n},), one per joint")
+    return _cfunc(numba, fun, (parts, n), m, inplace, "fun", (n,))
 
 
 def _cfunc(
@@ -395,7 +412,8 @@ def _cfunc(
 ) -> Any:
     """``fun`` compiled by numba and wrapped in a cfunc of the C signature: its input array of
     ``inputs[0] * inputs[1]`` values is handed to fun as ``inputs[0]`` arrays (1 for a right-hand side's
-    y, 6 for a law's theta, theta', theta_d, theta_d', theta_d'', x), its output has ``shape``. A
+    y, 2 for an external torque's theta, theta', 6 for a law's theta, theta', theta_d, theta_d', theta_d'', x),
+    its output has ``shape``. A
     returned tuple of numbers is stored without an array made per call; anything else through numpy."""
     for store in _stores(numba, shape):
         try:
@@ -406,7 +424,7 @@ def _cfunc(
             error = e
     first = str(error).strip().splitlines()
     text = " ".join(line.strip() for line in first[:6])
-    args = "(t, y, p)" if inputs[0] == 1 else "(t, theta, dtheta, theta_d, dtheta_d, ddtheta_d, x, p)"
+    args = _ARGUMENTS[inputs[0]]
     raise InvalidArgumentError(
         f"{role}: numba could not compile {getattr(fun, '__name__', fun)!r} ({type(error).__name__}: {text}); "
         f"it must be a numba-compatible function {args} returning {shape} numbers (an array or a tuple), or "
@@ -472,6 +490,18 @@ def _wrapper(
 
         def body(t: float, y: Any, out: Any, p: Any) -> None:  # pragma: no cover (numba compiles it)
             store(core(t, carray(y, (k,)), carray(p, (m,))), carray(out, (size,)))
+
+    elif parts == 2 and inplace:
+
+        def body(t: float, y: Any, out: Any, p: Any) -> None:  # pragma: no cover (numba compiles it)
+            a = carray(y, (2 * k,))
+            core(t, a[:k], a[k:], carray(out, shape), carray(p, (m,)))
+
+    elif parts == 2:
+
+        def body(t: float, y: Any, out: Any, p: Any) -> None:  # pragma: no cover (numba compiles it)
+            a = carray(y, (2 * k,))
+            store(core(t, a[:k], a[k:], carray(p, (m,))), carray(out, (size,)))
 
     elif inplace:
 

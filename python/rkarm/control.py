@@ -43,7 +43,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from ._checks import as_float, is_real
-from .compiled import address, as_parameters, compiled_law, is_compiled_function
+from .compiled import address, as_parameters, compiled_external_torque, compiled_law, is_compiled_function
 from .errors import InvalidArgumentError, ShapeError
 from .models import ArmModel, check_arm
 from .systems import BuiltinSystem
@@ -56,6 +56,7 @@ __all__ = [
     "CompiledLaw",
     "ComputedTorque",
     "Controller",
+    "ExternalTorque",
     "GainSpec",
     "LawSpec",
     "PDGravity",
@@ -296,20 +297,28 @@ class Controller:
         """``"continuous"`` or ``"sampled-and-held every <period> s"``."""
         return "continuous" if self.period is None else f"sampled-and-held every {self.period:g} s"
 
-    def system(self, chain: ArmModel, theta0: ArrayLike | None = None) -> ClosedLoopSystem:
+    def system(
+        self, chain: ArmModel, theta0: ArrayLike | None = None, external_torque: ExternalTorque | None = None
+    ) -> ClosedLoopSystem:
         """The arm under this controller (continuous control) as a built-in system for
         :func:`rkarm.solve_ivp`: state ``[x, theta, theta']`` (3n), integrated in Rust.
-        ``theta0`` is needed only by a quintic path without a ``start``."""
+        ``theta0`` is needed only by a quintic path without a ``start``; ``external_torque``
+        (:class:`ExternalTorque`) acts on the arm besides the controller."""
         if self.period is not None:
             raise InvalidArgumentError("period: a sampled controller is not an ODE; use rkarm.simulate for it")
-        return ClosedLoopSystem(self._core_loop(check_arm("Controller.system: arm", chain), theta0))
+        loop = self._core_loop(check_arm("Controller.system: arm", chain), theta0, external_torque)
+        # the system holds the compiled functions the core calls by address
+        return ClosedLoopSystem(loop, keep=(self, external_torque))
 
     def _named_gains(self, n: int) -> dict[str, list[float]]:
         """The law's gain vectors under the registry's names (those left out stay out: the core fills zeros)."""
         return {name: _gains(self._FIELDS.get(name, name), v, n).tolist() for name, v in self.gains.items()}
 
-    def _core_loop(self, chain: ArmModel, theta0: ArrayLike | None = None) -> _core.CoreClosedLoop:
-        """The Rust closed loop of this controller on ``chain`` (any arm model of the core's kinds)."""
+    def _core_loop(
+        self, chain: ArmModel, theta0: ArrayLike | None = None, external_torque: ExternalTorque | None = None
+    ) -> _core.CoreClosedLoop:
+        """The Rust closed loop of this controller on ``chain`` (any arm model of the core's kinds), with
+        ``external_torque`` on the arm if given."""
         n = check_arm("arm", chain).n
         target = _gains("target", self.target, n)
         path = None
@@ -331,6 +340,7 @@ class Controller:
             None if self.period is None else float(self.period),
             model,
             compiled=compiled,
+            external=None if external_torque is None else _external(external_torque)._core(n),
         )
 
     def _core_law(self, n: int) -> tuple[dict[str, list[float]], tuple[int, list[float]] | None]:
@@ -483,11 +493,74 @@ class CompiledLaw(Controller):
         return {}, (address(fun, "fun"), list(self.params))
 
 
+@dataclass(frozen=True)
+class ExternalTorque:
+    """A torque of your own on the arm, besides the controller's (docs/compiled.md): friction, a spring,
+    a disturbance, a payload's pull. ``tau_ext = fun(t, theta, dtheta, p)``, compiled to native code and
+    called by the core at every evaluation; the arm moves under ``tau + tau_ext``.
+
+    The recorded torque (``Trajectory.tau``, the batches' ``peak_torque``) stays the controller's: the
+    external torque is the world's, not the actuators'. It acts between a sampled controller's samples
+    too, and under every law (the paper's PID and PD + gravity then take their general path, which
+    forms the mass matrix).
+
+    Parameters
+    ----------
+    fun : callable or compiled function
+        A numba-compatible Python function ``(t, theta, dtheta, p)`` returning the n torques (an array or
+        a tuple), or ``(t, theta, dtheta, tau_ext, p)`` writing them into ``tau_ext``; compiled with numba
+        for the arm's n on first use (``rkarm[numba]``). Or a compiled function (numba ``@cfunc``,
+        ``scipy.LowLevelCallable``, ctypes, cffi) of the C signature
+        ``void tau_ext(double t, const double *s, double *tau_ext, const double *p)``, s = [theta, theta']
+        (2n values).
+    params : array_like
+        The parameters ``p`` (default none); a batch or sweep varies them as ``external_torque.params``.
+
+    A value that is NaN or infinite stops the run with a message naming the joint (the run so far is kept).
+
+    Examples
+    --------
+    >>> import numpy as np, rkarm
+    >>> def viscous(t, theta, dtheta, p):
+    ...     return -p[0] * dtheta
+    >>> arm = rkarm.models.PlanarChain([1.0, 1.0], [1.0, 1.0])
+    >>> law = rkarm.control.PDGravity(target=(0.5, 0.5), kp=40.0, kd=15.0)
+    >>> friction = rkarm.control.ExternalTorque(viscous, params=(2.0,))
+    >>> tr = rkarm.simulate(arm, law, (0.0, 5.0), theta0=(0.0, 0.0), h=0.01, external_torque=friction)
+    >>> bool(np.abs(tr.error[-1]).max() < 1e-3)
+    True
+    """
+
+    fun: Any
+    params: Any = ()
+
+    def __post_init__(self) -> None:
+        if not (callable(self.fun) or is_compiled_function(self.fun)):
+            raise InvalidArgumentError(
+                f"external_torque: fun must be a function or a compiled function, got {self.fun!r}"
+            )
+        object.__setattr__(self, "params", tuple(as_parameters(self.params).tolist()))
+
+    def _core(self, n: int) -> tuple[int, list[float]]:
+        """The compiled function's address (compiled for n joints if need be) and the parameters."""
+        fun = self.fun if is_compiled_function(self.fun) else compiled_external_torque(self.fun, n, len(self.params))
+        return address(fun, "external_torque.fun"), list(self.params)
+
+
+def _external(value: Any) -> ExternalTorque:
+    if not isinstance(value, ExternalTorque):
+        raise InvalidArgumentError(
+            f"external_torque: expected an rkarm.control.ExternalTorque(fun, params), got {type(value).__name__}"
+        )
+    return value
+
+
 class ClosedLoopSystem(BuiltinSystem):
     """A planar chain under a continuous controller, state ``[x, theta, theta']``."""
 
-    def __init__(self, loop: _core.CoreClosedLoop) -> None:
+    def __init__(self, loop: _core.CoreClosedLoop, keep: Any = None) -> None:
         self._core = loop.system()
+        self._keep = keep
 
 
 #: The named convenience of each law that has one.

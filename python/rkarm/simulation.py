@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _checks as checks
 from . import _core
-from .control import Controller
+from .control import Controller, ExternalTorque
 from .errors import Interrupted, InvalidArgumentError
 from .ivp import CONTROLLERS, _as_span, _as_times, _resolve_method, output_limit
 from .methods import Method
@@ -300,6 +300,7 @@ def simulate(
     max_steps: int = 10_000_000,
     progress: bool = False,
     max_output_bytes: int | None = None,
+    external_torque: ExternalTorque | None = None,
 ) -> Trajectory:
     """Simulate the arm under a controller.
 
@@ -333,6 +334,10 @@ def simulate(
         steps, ``t_eval``, ``max_step``) is refused before it starts
         (:class:`rkarm.errors.InvalidArgumentError`, naming the size); an
         adaptive run that reaches it stops with status -1, keeping its records.
+    external_torque : rkarm.control.ExternalTorque, optional
+        A torque of your own on the arm besides the controller's (friction, a disturbance;
+        docs/compiled.md). With a scenario, its ``[external_torque]`` unless given here. The
+        recorded torque stays the controller's.
 
     Returns
     -------
@@ -372,6 +377,7 @@ def simulate(
         h, rtol, atol = scenario_stepping(sc, h, rtol, atol)
         method = method or sc.method
         t_eval = sc.t_eval if t_eval is None else t_eval
+        external_torque = sc.external_torque if external_torque is None else external_torque
         arm = sc.chain
     if controller is None or t_span is None:
         raise InvalidArgumentError("simulate: give a controller and t_span (or a Scenario)")
@@ -385,7 +391,7 @@ def simulate(
     m = _resolve_method("RK4" if method is None else method)
     if h is not None:
         h = checks.positive("h", h, "0.001", noun="step")
-    loop = controller._core_loop(chain, th0)
+    loop = controller._core_loop(chain, th0, external_torque)
     adaptive = None if h is not None else adaptive_spec(rtol, atol, 3 * n, first_step, max_step, max_steps)
     te = None if t_eval is None else _as_times(t_eval)
     rt = None if adaptive is None else float(adaptive[0])

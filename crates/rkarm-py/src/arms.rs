@@ -120,6 +120,14 @@ impl ArmLoop {
         with_arm_loop!(self, l => &l.controller().law)
     }
 
+    /// The loop with `external` acting on the plant besides the controller's torque.
+    pub fn with_external_torque(self, external: rkarm_core::control::ExternalTorque) -> ArmLoop {
+        match self {
+            ArmLoop::Planar(l) => ArmLoop::Planar(l.with_external_torque(external)),
+            ArmLoop::Tree(l) => ArmLoop::Tree(l.with_external_torque(external)),
+        }
+    }
+
     /// The loop with another divergence limit on the joint rates.
     pub fn with_max_rate(self, max_rate: f64) -> ArmLoop {
         match self {

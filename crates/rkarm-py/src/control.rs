@@ -15,7 +15,8 @@ use pyo3::types::{PyDict, PyList};
 use rkarm_core::control::law::GainRule;
 use rkarm_core::control::metrics::joint_metrics;
 use rkarm_core::control::{
-    simulate_limited, BatchOptions, BatchRun, ClosedLoop, Controller, Law, Reference, Stepping, Trajectory,
+    simulate_limited, BatchOptions, BatchRun, ClosedLoop, Controller, ExternalTorque, Law, Reference, Stepping,
+    Trajectory,
 };
 use rkarm_core::integrate::adaptive::AdaptiveOptions;
 use rkarm_core::integrate::driver::Status;
@@ -55,16 +56,28 @@ pub fn law_table(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     Ok(table)
 }
 
+/// The C function at `address`.
+///
+/// # Safety
+/// `address` is that of a live function of the C signature
+/// `void f(double t, const double *s, double *out, const double *p)`.
+unsafe fn function(address: usize) -> rkarm_core::integrate::compiled::RhsFn {
+    // SAFETY: the caller's contract
+    unsafe { std::mem::transmute::<usize, rkarm_core::integrate::compiled::RhsFn>(address) }
+}
+
 #[pymethods]
 impl CoreClosedLoop {
     /// `path` = (from, t0, duration) makes the reference a quintic from `from`
     /// to `target`; otherwise `target` is a constant set point. `law` =
     /// "compiled" takes `compiled` = (address, params): a C function of the
     /// signature `rkarm.control.CompiledLaw` checked and keeps alive.
+    /// `external` = (address, params) adds the external torque of such a
+    /// function (`rkarm.control.ExternalTorque`) to the plant's.
     #[new]
     #[pyo3(signature = (chain, law, gains, target, path = None, torque_limit = None, period = None,
                         model = None, max_rate = rkarm_core::control::closed_loop::DEFAULT_MAX_RATE,
-                        compiled = None))]
+                        compiled = None, external = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -78,6 +91,7 @@ impl CoreClosedLoop {
         model: Option<&Bound<'_, PyAny>>,
         max_rate: f64,
         compiled: Option<(usize, Vec<f64>)>,
+        external: Option<(usize, Vec<f64>)>,
     ) -> PyResult<Self> {
         guarded(py, || {
             let plant = AnyArm::extract(chain, "arm")?;
@@ -85,7 +99,7 @@ impl CoreClosedLoop {
                 ("compiled", Some((address, params))) if address != 0 => {
                     // SAFETY: rkarm.control.CompiledLaw took the address from a function object
                     // whose C signature it checked, and keeps that object alive with the loop
-                    let fun = unsafe { std::mem::transmute::<usize, rkarm_core::integrate::compiled::RhsFn>(address) };
+                    let fun = unsafe { function(address) };
                     Law::Compiled(
                         unsafe { rkarm_core::control::CompiledLaw::new(fun, params) }.map_err(|e| to_py(py, e))?,
                     )
@@ -101,8 +115,21 @@ impl CoreClosedLoop {
                 Some((from, t0, duration)) => Reference::Quintic { from, to: target, t0, duration },
             };
             let controller = Controller { law, reference, torque_limit, period, model };
-            let inner = ArmLoop::new(plant, controller).map_err(|e| to_py(py, e))?;
-            Ok(CoreClosedLoop { inner: inner.with_max_rate(max_rate) })
+            let mut inner = ArmLoop::new(plant, controller).map_err(|e| to_py(py, e))?.with_max_rate(max_rate);
+            match external {
+                Some((address, params)) if address != 0 => {
+                    // SAFETY: rkarm.control.ExternalTorque took the address from a function object
+                    // whose C signature it checked, and keeps that object alive with the loop
+                    let fun = unsafe { function(address) };
+                    let external = unsafe { ExternalTorque::new(fun, params) }.map_err(|e| to_py(py, e))?;
+                    inner = inner.with_external_torque(external);
+                }
+                Some(_) => {
+                    return Err(rkarm_error(py, "InvalidArgumentError", "an external torque needs its function".into()))
+                }
+                None => {}
+            }
+            Ok(CoreClosedLoop { inner })
         })
     }
 

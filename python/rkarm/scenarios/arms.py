@@ -160,7 +160,8 @@ ARM_KINDS: dict[str, ArmKind] = {"planar": PLANAR, "urdf": URDF}
 
 
 def resolve_paths(data: dict[str, Any], base: Path) -> None:
-    """Make the file names of the scenario's arm tables and of a compiled law's function absolute,
+    """Make the file names of the scenario's arm tables and of a compiled law's or external torque's
+    function absolute,
     relative to ``base`` (the scenario file's folder), in place."""
     tables = [
         data.get("arm"),
@@ -175,15 +176,15 @@ def resolve_paths(data: dict[str, Any], base: Path) -> None:
                     table[key] = str((base / table[key]).resolve())
                 except (OSError, ValueError):  # a name no file can have: the loader reports it
                     continue
-    controller = data.get("controller")
-    function = controller.get("function") if isinstance(controller, dict) else None
-    if isinstance(controller, dict) and isinstance(function, str) and ".py:" in function:
-        # a compiled law's file, like an arm's, is relative to the scenario file
-        file, _, name = function.rpartition(":")
-        try:
-            controller["function"] = f"{(base / file).resolve()}:{name}"
-        except (OSError, ValueError):
-            pass
+    for table in (data.get("controller"), data.get("external_torque")):
+        function = table.get("function") if isinstance(table, dict) else None
+        if isinstance(table, dict) and isinstance(function, str) and ".py:" in function:
+            # a compiled law's or external torque's file, like an arm's, is relative to the scenario file
+            file, _, name = function.rpartition(":")
+            try:
+                table["function"] = f"{(base / file).resolve()}:{name}"
+            except (OSError, ValueError):
+                pass
 
 
 #: The per-joint state values that may be given by joint name, in the order they are resolved

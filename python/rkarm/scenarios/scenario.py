@@ -13,12 +13,14 @@ from typing import Any, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import _core
 from ..compiled import load_function
 from ..control import (
     COMPILED_LAW,
     LAW_SPECS,
     CompiledLaw,
     Controller,
+    ExternalTorque,
     Quintic,
     _from_validated_scenario,
     controller_for,
@@ -188,6 +190,18 @@ class Scenario(_ScenarioFile):
         gains = {g.name: vec(c[g.name]) for g in LAW_SPECS[c["law"]].gains if g.name in c}
         with _from_validated_scenario():  # checked at load, by the same rules
             return controller_for(c["law"], gains, target, **options)
+
+    @property
+    def external_torque(self) -> ExternalTorque | None:
+        """The torque of the user's own on the arm (``[external_torque]``), if the scenario has one."""
+        e = self.data.get("external_torque")
+        if e is None:
+            return None
+        return ExternalTorque(fun=load_function(e["function"]), params=tuple(e.get("params", ())))
+
+    def core_loop(self) -> _core.CoreClosedLoop:
+        """The core's closed loop of this scenario: its arm under its controller, with its external torque."""
+        return self.controller._core_loop(self.chain, self.theta0, self.external_torque)
 
     @property
     def initial_state(self) -> NDArray[np.float64]:

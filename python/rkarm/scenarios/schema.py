@@ -51,6 +51,7 @@ _SCHEMA: Schema = {
         "initial": ("table", True),
         "simulation": ("table", True),
         "outputs": ("table", False),
+        "external_torque": ("table", False),
     },
     # "arm" and "controller.model": the keys of their kind of arm (scenarios/arms.py)
     "controller": {
@@ -79,6 +80,8 @@ _SCHEMA: Schema = {
         "output_step": ("number", False),
     },
     "outputs": {"figures": ("bool", False), "animation": ("bool", False), "format": ("str", False)},
+    # a torque of the user's own on the arm (rkarm.control.ExternalTorque)
+    "external_torque": {"function": ("str", True), "params": ("vector", False)},
 }
 
 #: ``kind = "reduced-arm"``: the papers' linear model (rkarm.models.LinearArm), no controller.
@@ -316,6 +319,16 @@ def resolve_names(where: str, data: Any) -> None:
         resolve_joint_names(where, data, _fail)
 
 
+def _check_external_torque(where: str, e: dict[str, Any]) -> None:
+    """The external torque's function loads and its parameters are finite."""
+    if "params" in e:
+        _check_entries(where, "external_torque.params", e["params"], _finite, "finite")
+    try:
+        load_function(e["function"])
+    except InvalidArgumentError as exc:
+        raise _fail(where, "external_torque.function", f"{exc}") from None
+
+
 def validate(where: str, data: Any, changed: set[str] | None = None) -> None:
     """Raise ScenarioError unless ``data`` is a valid scenario. With ``changed``, the tables of a
     validated scenario that were overridden: the others keep their checked forms, so only these
@@ -330,7 +343,7 @@ def validate(where: str, data: Any, changed: set[str] | None = None) -> None:
         raise _fail(where, "kind", f'must be "chain" (default) or "reduced-arm", got {shown(kind)}')
     data = {k: v for k, v in data.items() if k != "kind"}
     _check_table(where, "", data)
-    for table in ("arm", "controller", "target", "initial", "simulation", "outputs"):
+    for table in ("arm", "controller", "target", "initial", "simulation", "outputs", "external_torque"):
         if table in data and (changed is None or table in changed):
             check = _check_arm_table if table == "arm" else _check_table
             check(where, table, data[table])
@@ -338,6 +351,8 @@ def validate(where: str, data: Any, changed: set[str] | None = None) -> None:
         _check_arm_table(where, "controller.model", data["controller"]["model"])
     _check_lengths(where, data)
     _check_law(where, data["controller"])
+    if "external_torque" in data and (changed is None or "external_torque" in changed):
+        _check_external_torque(where, data["external_torque"])
     if changed is None or "arm" in changed:
         _check_arm(where, "arm", data["arm"])
     if changed is None or "controller" in changed:

@@ -29,6 +29,18 @@ the Python f, scaled from a sample):
   efficiency = t(1 thread) / (2 t(2 threads));
 - SciPy's loop timed on a sample of runs and scaled to 10^4.
 
+Closed loop ("at built-in speed" in simulate): the 2024 paper's three-link arm
+(scenario baccouch2024-6.1's arm) under a joint PID towards its target, RK4
+at h = 1e-3 over 10 s, with a viscous damper b on every joint:
+
+- built-in: ``rkarm.control.PID`` with Kd + b (the damper folded into the law);
+- a compiled external torque: ``PID`` with Kd, and the damper as
+  ``rkarm.control.ExternalTorque`` (in place);
+- a compiled law: the same PID + damper as ``rkarm.control.CompiledLaw`` (in place).
+
+The three give the same motion to rounding; the times are printed with their
+ratio to the built-in's.
+
 Every time is the best of several repeats (the machine is shared).
 
     python benches/bench_compiled.py [--quick]
@@ -195,12 +207,66 @@ def ensemble(count: int, sample: int, repeats: int) -> None:
     )
 
 
+def pid_damped_law(
+    t: float,
+    theta: np.ndarray,
+    dtheta: np.ndarray,
+    theta_d: np.ndarray,
+    dtheta_d: np.ndarray,
+    ddtheta_d: np.ndarray,
+    x: np.ndarray,
+    tau: np.ndarray,
+    p: np.ndarray,
+) -> None:
+    for i in range(theta.size):
+        tau[i] = p[0] * (theta_d[i] - theta[i]) + p[1] * (dtheta_d[i] - dtheta[i]) + p[2] * x[i] - p[3] * dtheta[i]
+
+
+def damper(t: float, theta: np.ndarray, dtheta: np.ndarray, tau: np.ndarray, p: np.ndarray) -> None:
+    for i in range(theta.size):
+        tau[i] = -p[0] * dtheta[i]
+
+
+def closed_loop(repeats: int) -> None:
+    sc = rkarm.load_scenario("baccouch2024-6.1")
+    arm, target, theta0 = sc.chain, sc.controller.target, sc.theta0
+    kp, kd, ki, b = 60.0, 20.0, 5.0, 4.0
+    run = {"theta0": theta0, "method": "RK4", "h": 1e-3}
+    span = (0.0, 10.0)
+    rows: dict[str, Callable[[], Any]] = {
+        "built-in PID, Kd + b": lambda: rkarm.simulate(
+            arm, rkarm.control.PID(target, kp=kp, kd=kd + b, ki=ki), span, **run
+        ),
+        "built-in PID + compiled external damper": lambda: rkarm.simulate(
+            arm,
+            rkarm.control.PID(target, kp=kp, kd=kd, ki=ki),
+            span,
+            external_torque=rkarm.control.ExternalTorque(damper, (b,)),
+            **run,
+        ),
+        "compiled law (PID + damper)": lambda: rkarm.simulate(
+            arm, rkarm.control.CompiledLaw(target=target, fun=pid_damped_law, params=(kp, kd, ki, b)), span, **run
+        ),
+    }
+    print(f"\nclosed loop, the 2024 paper's 3-link arm under PID with a damper, RK4 h = 1e-3 over {span[1]:g} s")
+    times, ends = {}, {}
+    for name, f in rows.items():
+        times[name], tr = best(f, repeats, budget=0.0)
+        ends[name] = tr.theta[-1]
+    base = "built-in PID, Kd + b"
+    for name in rows:
+        diff = np.abs(ends[name] - ends[base]).max()
+        ratio = times[name] / times[base]
+        print(f"  {name:42} {times[name] * 1e3:8.2f} ms  {ratio:4.2f}x built-in  (|dtheta| {diff:.1e})")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="fewer repeats and a smaller ensemble")
     args = parser.parse_args()
     repeats = 3 if args.quick else 7
     single_runs(repeats)
+    closed_loop(repeats)
     ensemble(1000 if args.quick else 10_000, 10 if args.quick else 40, 2 if args.quick else 3)
 
 

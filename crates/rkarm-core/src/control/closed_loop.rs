@@ -84,17 +84,30 @@ impl<T: Real, M: ArmModel> LoopCore<T, M> {
     /// torque, if any (the caller has loaded the plant's workspace and the time).
     #[inline(always)]
     pub fn plant_accelerations(&mut self, plant: &M, theta: &[T], dtheta: &[T], held: Option<&[T]>, ddtheta: &mut [T]) {
-        let applied = held.unwrap_or(&self.tau);
-        match &self.external {
-            None => plant.forward_dynamics_loaded(dtheta, applied, ddtheta, &mut self.ws),
-            Some(e) => {
-                e.torque(self.scratch.t, theta, dtheta, &mut self.tau_ext, &mut self.ext_flat);
-                for ((total, a), e) in self.total.iter_mut().zip(applied).zip(&self.tau_ext) {
-                    *total = *a + *e;
-                }
-                plant.forward_dynamics_loaded(dtheta, &self.total, ddtheta, &mut self.ws);
-            }
+        // Without an external torque, the forward dynamics reads the torque buffer itself: a
+        // torque chosen between buffers, or copied into one, slows the packed kernels
+        // (`examples/batch_timing.rs`, A/B). `held` is a constant at each call site, so one
+        // forward dynamics is left in each kernel.
+        match (&self.external, held) {
+            (None, Some(h)) => plant.forward_dynamics_loaded(dtheta, h, ddtheta, &mut self.ws),
+            (None, None) => plant.forward_dynamics_loaded(dtheta, &self.tau, ddtheta, &mut self.ws),
+            (Some(_), _) => self.external_accelerations(plant, theta, dtheta, held, ddtheta),
         }
+    }
+
+    /// [`Self::plant_accelerations`] under an external torque (into `self.tau_ext`). Out of line,
+    /// so that the kernels of runs without one stay as they are; its arithmetic (the forward
+    /// dynamics' fused multiply-adds, one addition per joint) gives the same bits in any
+    /// instruction set.
+    #[inline(never)]
+    fn external_accelerations(&mut self, plant: &M, theta: &[T], dtheta: &[T], held: Option<&[T]>, ddtheta: &mut [T]) {
+        let Some(e) = &self.external else { return };
+        e.torque(self.scratch.t, theta, dtheta, &mut self.tau_ext, &mut self.ext_flat);
+        let applied = held.unwrap_or(&self.tau);
+        for ((total, a), e) in self.total.iter_mut().zip(applied).zip(&self.tau_ext) {
+            *total = *a + *e;
+        }
+        plant.forward_dynamics_loaded(dtheta, &self.total, ddtheta, &mut self.ws);
     }
 
     /// The applied torque (limited) into `self.tau`, tau_hat into `self.tau_hat`.

@@ -96,11 +96,42 @@ impl<T: Real, M: ArmModel> LoopCore<T, M> {
     }
 
     /// [`Self::plant_accelerations`] under an external torque (into `self.tau_ext`). Out of line,
-    /// so that the kernels of runs without one stay as they are; its arithmetic (the forward
-    /// dynamics' fused multiply-adds, one addition per joint) gives the same bits in any
-    /// instruction set.
+    /// so that the kernels of runs without one stay as they are, with a twin compiled for AVX2
+    /// and FMA as the kernels have (an out-of-line function does not inherit their instruction
+    /// set); the arithmetic gives the same bits in either.
     #[inline(never)]
     fn external_accelerations(&mut self, plant: &M, theta: &[T], dtheta: &[T], held: Option<&[T]>, ddtheta: &mut [T]) {
+        #[cfg(target_arch = "x86_64")]
+        if has_fma() {
+            // SAFETY: the processor has AVX2 and FMA (checked just above)
+            unsafe { self.external_accelerations_fma(plant, theta, dtheta, held, ddtheta) };
+            return;
+        }
+        self.external_accelerations_checked(plant, theta, dtheta, held, ddtheta);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn external_accelerations_fma(
+        &mut self,
+        plant: &M,
+        theta: &[T],
+        dtheta: &[T],
+        held: Option<&[T]>,
+        ddtheta: &mut [T],
+    ) {
+        self.external_accelerations_checked(plant, theta, dtheta, held, ddtheta);
+    }
+
+    #[inline(always)]
+    fn external_accelerations_checked(
+        &mut self,
+        plant: &M,
+        theta: &[T],
+        dtheta: &[T],
+        held: Option<&[T]>,
+        ddtheta: &mut [T],
+    ) {
         let Some(e) = &self.external else { return };
         e.torque(self.scratch.t, theta, dtheta, &mut self.tau_ext, &mut self.ext_flat);
         let applied = held.unwrap_or(&self.tau);

@@ -644,7 +644,7 @@ def test_a_hand_compiled_external_torque_and_bad_ones() -> None:
     assert np.abs(ours.theta - theirs.theta).max() < 1e-11  # a damper b on the plant adds b to Kd
 
     def late_nan(t, theta, dtheta, p):
-        return np.sqrt(p[0] - t) * dtheta + np.log(p[0] - t + 1.0) * 0.0 * theta
+        return np.sqrt(p[0] - t) * dtheta
 
     with pytest.warns(RuntimeWarning, match="external torque wrote NaN"):
         bad = rkarm.simulate(

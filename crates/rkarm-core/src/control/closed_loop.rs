@@ -16,7 +16,7 @@
 //! plant where [`ArmModel::shares_loaded`] allows. An [`ExternalTorque`] of the
 //! user's own, when given, acts on the plant besides the controller's torque.
 
-use super::external::{self, ExternalTorque};
+use super::external::ExternalTorque;
 use super::law::{apply_limit, Controller, Law, LawScratch};
 use crate::error::{CoreError, Result};
 use crate::integrate::system::OdeSystem;
@@ -495,37 +495,36 @@ impl<M: ArmModel> OdeSystem for ClosedLoop<M> {
 }
 
 impl<M: ArmModel> ClosedLoop<M> {
-    /// The external torque must be finite too (an error of the user's code, as a law's).
+    /// The external torque must be finite, as a compiled law's torque.
     fn check_external_torque(&self, t: f64, u: &[f64]) -> Result<()> {
-        if self.core.external.is_none() {
-            return Ok(());
-        }
-        let tau_ext = as_f64(&self.core.tau_ext);
-        match tau_ext.iter().position(|v| !v.is_finite()) {
+        match self.core.external {
             None => Ok(()),
-            Some(i) => Err(external::non_finite(t, i, tau_ext[i], u)),
+            Some(_) => check_user_torque(t, u, as_f64(&self.core.tau_ext), "external torque", "tau_ext"),
         }
     }
 
-    /// A compiled law's torque must be finite: a NaN or an infinity from a finite state is an
-    /// error of the user's code, named as such (the drivers would report only its consequence,
-    /// a non-finite state).
     fn check_compiled_torque(&self, t: f64, u: &[f64]) -> Result<()> {
         if !matches!(self.core.law, Law::Compiled(_)) || self.held.is_some() {
             return Ok(());
         }
-        let tau = as_f64(&self.core.tau);
-        match tau.iter().position(|v| !v.is_finite()) {
-            None => Ok(()),
-            Some(i) => Err(CoreError::Callback {
-                t,
-                message: format!(
-                    "the compiled law wrote {} into tau[{i}] at t = {t} from the finite state [x, theta, theta'] = {:?}; \
-                     check its formula there",
-                    tau[i],
-                    &u[..u.len().min(9)]
-                ),
-            }),
-        }
+        check_user_torque(t, u, as_f64(&self.core.tau), "compiled law", "tau")
+    }
+}
+
+/// A torque the user's compiled code (`who`) wrote into `name` must be finite: a NaN or an
+/// infinity from a finite state is an error of that code, named as such (the drivers would
+/// report only its consequence, a non-finite state).
+fn check_user_torque(t: f64, u: &[f64], torque: &[f64], who: &str, name: &str) -> Result<()> {
+    match torque.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(CoreError::Callback {
+            t,
+            message: format!(
+                "the {who} wrote {} into {name}[{i}] at t = {t} from the finite state [x, theta, theta'] = {:?}; \
+                 check its formula there",
+                torque[i],
+                &u[..u.len().min(9)]
+            ),
+        }),
     }
 }

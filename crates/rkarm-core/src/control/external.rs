@@ -12,7 +12,7 @@
 //! torque is the world's, not the actuators'.
 
 use super::law::CompiledLaw;
-use crate::error::{CoreError, Result};
+use crate::error::Result;
 use crate::integrate::compiled::RhsFn;
 use crate::models::Real;
 
@@ -56,17 +56,5 @@ impl ExternalTorque {
                 out[i].set_lane(r, flat[2 * n + i]);
             }
         }
-    }
-}
-
-/// The error of an external torque that wrote a non-finite value into joint `i` at t.
-pub(crate) fn non_finite(t: f64, i: usize, value: f64, u: &[f64]) -> CoreError {
-    CoreError::Callback {
-        t,
-        message: format!(
-            "the external torque wrote {value} into tau_ext[{i}] at t = {t} from the finite state \
-             [x, theta, theta'] = {:?}; check its formula there",
-            &u[..u.len().min(9)]
-        ),
     }
 }

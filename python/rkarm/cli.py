@@ -358,15 +358,15 @@ def _report_run(report: Any, console: Console) -> None:
     if report.reduced is not None:
         run = report.reduced
         console.print(f"{run.name}: {run.method}, max |e - closed form| = {abs(run.error).max():.3e} ({run.message})")
-        console.print(f"wrote {len(report.files)} files to [bold]{report.out_dir}[/]:")
-        for f in report.files:
-            console.print(f"  {f}", soft_wrap=True, highlight=False)
-        return
-    tr = report.trajectory
-    _print_metrics(tr, console)
-    state = "[yellow]partial (interrupted)[/]" if report.interrupted else tr.message
-    console.print(f"{tr.name}: {tr.method}, {tr.nsteps} steps, {tr.controller.law} ({tr.sampling}); {state}")
-    console.print(f"max |e| at t = {tr.t[-1]:g}: {abs(tr.error[-1]).max():.3e} rad")
+    elif report.system is not None:
+        srun = report.system
+        console.print(f"{srun.name}: {srun.method}, {srun.nsteps} steps, {srun.nfev} evaluations ({srun.message})")
+    else:
+        tr = report.trajectory
+        _print_metrics(tr, console)
+        state = "[yellow]partial (interrupted)[/]" if report.interrupted else tr.message
+        console.print(f"{tr.name}: {tr.method}, {tr.nsteps} steps, {tr.controller.law} ({tr.sampling}); {state}")
+        console.print(f"max |e| at t = {tr.t[-1]:g}: {abs(tr.error[-1]).max():.3e} rad")
     console.print(f"wrote {len(report.files)} files to [bold]{report.out_dir}[/]:")
     for f in report.files:
         console.print(f"  {f}", soft_wrap=True, highlight=False)
@@ -383,6 +383,8 @@ def _cmd_run(args: argparse.Namespace, console: Console) -> int:
     _report_run(report, console)
     if report.reduced is not None:
         return 0 if report.reduced.status >= 0 else 1
+    if report.system is not None:
+        return 0 if report.system.status >= 0 else 1
     ok = report.trajectory is not None and report.trajectory.success
     return 130 if report.interrupted else (0 if ok else 1)
 
@@ -466,7 +468,7 @@ def _cmd_demo(args: argparse.Namespace, console: Console) -> int:
 
 
 def _cmd_scenarios(args: argparse.Namespace, console: Console) -> int:
-    from .scenarios import Scenario, load_scenario, names
+    from .scenarios import Scenario, SystemScenario, load_scenario, names
 
     columns = [
         Column("name", keep=0),
@@ -479,6 +481,9 @@ def _cmd_scenarios(args: argparse.Namespace, console: Console) -> int:
         sc = load_scenario(name)
         if isinstance(sc, Scenario):
             cells.append([name, str(sc.n), f"{sc.controller.law}\n{sc.method}, h = {sc.h}", sc.title])
+        elif isinstance(sc, SystemScenario):
+            step = f"h = {sc.h}" if sc.h is not None else f"rtol = {sc.rtol:g}"
+            cells.append([name, "-", f"(system, n = {sc.n})\n{sc.method}, {step}", sc.title])
         else:
             cells.append([name, "2", f"(reduced arm)\n{sc.method}, h = {sc.h}", sc.title])
     print_table(console, "Shipped scenarios (rkarm run NAME)", columns, cells)

@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 from . import _checks as checks
 from .errors import InvalidArgumentError, NotSupportedError
 from .models import reach
-from .scenarios import ReducedArmRun
+from .scenarios import ReducedArmRun, SystemRun
 from .simulation import Trajectory
 
 __all__ = [
@@ -689,6 +689,28 @@ def animate(
     else:
         _write_mp4((render(float(tf), int(k)) for tf, k in zip(times, idx, strict=True)), p, fps, exe)
     return p
+
+
+def system_figure(run: SystemRun) -> Figure:
+    """A system scenario's run: each component of the state against t (one panel, up to 8 components
+    labelled; a larger state is drawn without a legend).
+
+    Parameters
+    ----------
+    run : rkarm.scenarios.SystemRun
+        ``t`` (m,), ``y`` (m, n).
+    """
+    fig = _figure(7.0, 4.0)
+    ax = fig.subplots()
+    n = run.y.shape[1]
+    for i in range(n):
+        ax.plot(run.t, run.y[:, i], label=f"y{i + 1}", lw=1.2)
+    ax.set(xlabel="t", ylabel="y", title="the state")
+    if n <= 8:
+        ax.legend(fontsize="small")
+    step = f"h = {run.h:g}" if run.h is not None else "adaptive"
+    fig.suptitle(f"{run.name}: {run.method}, {step}")
+    return fig
 
 
 def reduced_arm_figure(run: ReducedArmRun) -> Figure:

@@ -18,7 +18,7 @@ from typing import Any
 from rich.console import Console
 
 from .errors import Interrupted, InvalidArgumentError
-from .scenarios import ReducedArmRun, ReducedArmScenario, Scenario
+from .scenarios import ReducedArmRun, ReducedArmScenario, Scenario, SystemRun, SystemScenario
 from .simulation import METRIC_NAMES, Trajectory, simulate
 
 __all__ = ["DEMO_SCENARIO", "RunReport", "run_scenario"]
@@ -32,13 +32,15 @@ PROGRESS_STEPS = 200_000
 
 @dataclass
 class RunReport:
-    """What a run wrote. ``trajectory`` for a chain scenario, ``reduced`` for a reduced-arm one."""
+    """What a run wrote. ``trajectory`` for a chain scenario, ``reduced`` for a reduced-arm one, ``system``
+    for a system."""
 
     trajectory: Trajectory | None
     out_dir: Path
     files: list[Path] = field(default_factory=list)
     interrupted: bool = False
     reduced: ReducedArmRun | None = None
+    system: SystemRun | None = None
 
 
 def _write_metrics(tr: Trajectory, out: Path) -> list[Path]:
@@ -87,8 +89,29 @@ def _run_reduced(sc: ReducedArmScenario, out: Path, method: str | None, h: float
     return RunReport(None, out, files, reduced=run)
 
 
+def _run_system(sc: SystemScenario, out: Path, method: str | None, h: float | None, figures: bool) -> RunReport:
+    run = sc.simulate(method=method, h=h)
+    files = [run.to_csv(out / "trajectory.csv")]
+    summary = out / "summary.txt"
+    step = f"h = {run.h:g}" if run.h is not None else f"adaptive, rtol = {sc.solver_options()['rtol']:g}"
+    end = ", ".join(f"{v:.10g}" for v in run.y[-1]) if run.t.size else "none"
+    summary.write_text(
+        f"scenario: {sc.name} - {sc.title}\nsystem: {sc.n} components\nmethod: {run.method}, {step}; "
+        f"{run.nsteps} steps, {run.nfev} evaluations, {run.t.size} records\n"
+        f"status: {run.status} ({run.message})\ny at t = {run.t[-1] if run.t.size else float('nan'):g}: [{end}]\n"
+    )
+    files.append(summary)
+    if figures and run.t.size:
+        from .plots import system_figure
+
+        fig = system_figure(run)
+        fig.savefig(out / "system.png", dpi=110)
+        files.append(out / "system.png")
+    return RunReport(None, out, files, system=run)
+
+
 def run_scenario(
-    sc: Scenario | ReducedArmScenario,
+    sc: Scenario | ReducedArmScenario | SystemScenario,
     out_dir: str | Path,
     *,
     method: str | None = None,
@@ -98,7 +121,7 @@ def run_scenario(
     console: Console | None = None,
 ) -> RunReport:
     """Simulate ``sc`` and write everything into ``out_dir`` (created if needed)."""
-    if not isinstance(sc, Scenario | ReducedArmScenario):
+    if not isinstance(sc, Scenario | ReducedArmScenario | SystemScenario):
         raise InvalidArgumentError(
             f"run_scenario: expected a scenario from rkarm.load_scenario(...), got {type(sc).__name__}"
         )
@@ -107,6 +130,8 @@ def run_scenario(
     out.mkdir(parents=True, exist_ok=True)
     if isinstance(sc, ReducedArmScenario):
         return _run_reduced(sc, out, method, h, sc.outputs["figures"] if figures is None else figures)
+    if isinstance(sc, SystemScenario):
+        return _run_system(sc, out, method, h, sc.outputs["figures"] if figures is None else figures)
     kwargs: dict[str, Any] = {}
     if method is not None:
         kwargs["method"] = method

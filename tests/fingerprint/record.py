@@ -12,8 +12,8 @@
   event on Riccati): counts, event times and states, the end state, the dense solution at a few times;
 - ``fixed-options/``, ``adaptive-options/<label>/<method>``: t_eval (fixed and adaptive), backward, step
   doubling, another controller, max_step, a terminal event, and Hairer's starting step (counts only);
-- ``scenario/<name>``: every shipped scenario over its own span (``rkarm.simulate``; the reduced arm through
-  its ``.simulate()``, since ``rkarm.simulate`` takes no reduced-arm scenario), ``scenario-variant/``:
+- ``scenario/<name>``: every shipped scenario over its own span (``rkarm.simulate``; the reduced arm and
+  a system through their ``.simulate()``, since ``rkarm.simulate`` takes neither), ``scenario-variant/``:
   example 6.1 sampled-and-held, and ``adaptive-scenario/``: example 6.1 with error control;
 - ``batch/``: ``rkarm.simulate_batch`` over three gains of example 6.1;
 - ``models/``: the planar chain (n = 2, 3, 6; every algorithm), the two-link arm, the reduced linear arm;
@@ -337,6 +337,15 @@ def record_scenarios(rec: Recorder) -> None:
             rec.float(f"{key}/t_samples", run.t[idx])
             rec.float(f"{key}/e_samples", run.e[idx])
             rec.float(f"{key}/exact_samples", run.exact[idx])
+            continue
+        if isinstance(sc, rkarm.scenarios.SystemScenario):
+            srun = sc.simulate()
+            rec.int(f"{key}/status", srun.status)
+            rec.int(f"{key}/nfev", srun.nfev)
+            rec.int(f"{key}/n_records", len(srun.t))
+            idx = _samples(len(srun.t))
+            rec.float(f"{key}/t_samples", srun.t[idx])
+            rec.float(f"{key}/y_samples", srun.y[idx], scale=float(np.abs(srun.y).max()))
             continue
         _record_trajectory(rec, key, rkarm.simulate(sc))
     base = rkarm.load_scenario("baccouch2024-6.1").with_overrides({"simulation.t_span": [0.0, 5.0]})

@@ -15,8 +15,9 @@ expected form.
 
 from .files import key_line, parse_toml
 from .load import HERE, load_scenario, names
-from .scenario import ReducedArmRun, ReducedArmScenario, Scenario
+from .scenario import ReducedArmRun, ReducedArmScenario, Scenario, SystemScenario
 from .schema import MAX_RECORDS, ScenarioError
+from .system import SystemRun
 
 __all__ = [
     "HERE",
@@ -25,6 +26,8 @@ __all__ = [
     "ReducedArmScenario",
     "Scenario",
     "ScenarioError",
+    "SystemRun",
+    "SystemScenario",
     "key_line",
     "load_scenario",
     "names",

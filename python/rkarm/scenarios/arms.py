@@ -160,9 +160,8 @@ ARM_KINDS: dict[str, ArmKind] = {"planar": PLANAR, "urdf": URDF}
 
 
 def resolve_paths(data: dict[str, Any], base: Path) -> None:
-    """Make the file names of the scenario's arm tables and of a compiled law's or external torque's
-    function absolute,
-    relative to ``base`` (the scenario file's folder), in place."""
+    """Make the file names of the scenario's arm tables and of a compiled law's, external torque's or
+    system's functions absolute, relative to ``base`` (the scenario file's folder), in place."""
     tables = [
         data.get("arm"),
         (data.get("controller") or {}).get("model") if isinstance(data.get("controller"), dict) else None,
@@ -176,13 +175,18 @@ def resolve_paths(data: dict[str, Any], base: Path) -> None:
                     table[key] = str((base / table[key]).resolve())
                 except (OSError, ValueError):  # a name no file can have: the loader reports it
                     continue
-    for table in (data.get("controller"), data.get("external_torque")):
-        function = table.get("function") if isinstance(table, dict) else None
+    for table, key in (
+        (data.get("controller"), "function"),
+        (data.get("external_torque"), "function"),
+        (data.get("system"), "function"),
+        (data.get("system"), "jac"),
+    ):
+        function = table.get(key) if isinstance(table, dict) else None
         if isinstance(table, dict) and isinstance(function, str) and ".py:" in function:
-            # a compiled law's or external torque's file, like an arm's, is relative to the scenario file
+            # a compiled law's, external torque's or system's file, like an arm's, is relative to the scenario file
             file, _, name = function.rpartition(":")
             try:
-                table["function"] = f"{(base / file).resolve()}:{name}"
+                table[key] = f"{(base / file).resolve()}:{name}"
             except (OSError, ValueError):
                 pass
 

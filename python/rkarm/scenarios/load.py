@@ -8,7 +8,7 @@ from typing import Any
 from .._files import read_toml_text
 from .arms import resolve_paths
 from .files import key_line, parse_toml
-from .scenario import ReducedArmScenario, Scenario
+from .scenario import ReducedArmScenario, Scenario, SystemScenario
 from .schema import ScenarioError, resolve_names, validate
 
 #: Where the shipped scenario files live.
@@ -22,10 +22,10 @@ def names() -> list[str]:
 
 def load_scenario(path_or_name: str | Path | dict[str, Any]) -> Any:
     """A scenario from a file path or a shipped name (see :func:`names`), or from a dict with the
-    content of a scenario file: a :class:`Scenario`, or a :class:`ReducedArmScenario` for
-    ``kind = "reduced-arm"``. Everything is checked here (forms, lengths, values, the method and
-    the law), so a scenario that loads can be run; errors are :class:`ScenarioError` naming the
-    file, the key and its line."""
+    content of a scenario file: a :class:`Scenario`, a :class:`ReducedArmScenario` for
+    ``kind = "reduced-arm"``, or a :class:`SystemScenario` for ``kind = "system"``. Everything is
+    checked here (forms, lengths, values, the method and the law), so a scenario that loads can be
+    run; errors are :class:`ScenarioError` naming the file, the key and its line."""
     if isinstance(path_or_name, dict):
         return _from_data(path_or_name, None, "<scenario dict>")
     if not isinstance(path_or_name, str | Path):
@@ -63,4 +63,6 @@ def _from_data(data: Any, p: Path | None, where: str) -> Any:
     validate(where, data)
     if data.get("kind") == "reduced-arm":
         return ReducedArmScenario(data, p, _checked=True)
+    if data.get("kind") == "system":
+        return SystemScenario(data, p, _checked=True)
     return Scenario(data, p, _checked=True)

@@ -26,8 +26,10 @@ from ..control import (
     controller_for,
 )
 from ..models import ArmModel
+from ..systems import BuiltinSystem
 from .arms import arm_kind, build_arm
 from .schema import ScenarioError, resolve_names, validate
+from .system import SystemRun, build_system
 
 _S = TypeVar("_S", bound="_ScenarioFile")
 
@@ -40,11 +42,13 @@ class _ScenarioFile:
     path: Path | None = None
     #: Set by rkarm's loaders, which have validated ``data``; a scenario built by hand is validated here.
     _checked: bool = field(default=False, repr=False, compare=False)
+    #: The ``kind`` of the files of this class.
+    _kind = "chain"
 
     def __post_init__(self) -> None:
         if not self._checked:
             validate(f"{type(self).__name__}(...)", self.data)
-            expected = "reduced-arm" if isinstance(self, ReducedArmScenario) else "chain"
+            expected = self._kind
             if self.data.get("kind", "chain") != expected:
                 raise ScenarioError(
                     f"{type(self).__name__}(...): key 'kind' is {self.data.get('kind')!r}; "
@@ -235,6 +239,8 @@ class ReducedArmScenario(_ScenarioFile):
     """``kind = "reduced-arm"``: the papers' reduced linear 2-link arm (:class:`rkarm.models.LinearArm`),
     integrated and compared with its closed form. ``simulate()`` returns a :class:`ReducedArmRun`."""
 
+    _kind = "reduced-arm"
+
     @property
     def arm(self) -> Any:
         from ..models import LinearArm
@@ -284,3 +290,49 @@ class ReducedArmRun:
         data = np.column_stack([self.t, self.e, self.exact, self.error])
         np.savetxt(p, data, delimiter=",", header=",".join(cols), comments="", fmt="%.17g")
         return p
+
+
+@dataclass(frozen=True)
+class SystemScenario(_ScenarioFile):
+    """``kind = "system"``: a bare ODE y' = f(t, y) from ``initial.y``, either a built-in system
+    (``system.builtin``) or a function of the user's own compiled by numba (``system.function``, with
+    ``params``). ``simulate()`` integrates it with :func:`rkarm.solve_ivp` and returns a :class:`SystemRun`.
+
+    >>> import rkarm
+    >>> sc = rkarm.load_scenario("arenstorf")
+    >>> run = sc.simulate()
+    >>> run.status, run.y.shape[1], bool(abs(run.y[-1] - sc.y0).max() < 1e-5)
+    (0, 4, True)
+    """
+
+    _kind = "system"
+
+    @property
+    def n(self) -> int:
+        """The dimension of the state."""
+        return len(self.data["initial"]["y"])
+
+    @property
+    def y0(self) -> NDArray[np.float64]:
+        return np.asarray(self.data["initial"]["y"], dtype=np.float64)
+
+    @property
+    def system(self) -> BuiltinSystem:
+        """The system (a compiled function is compiled once per process, whatever its parameters)."""
+        return build_system(self.data["system"], self.n)
+
+    def solver_options(self, h: float | None = None) -> dict[str, Any]:
+        """The step options of :func:`rkarm.solve_ivp`: ``h`` (fixed steps), or ``rtol`` and ``atol``."""
+        step = h if h is not None else self.h
+        if step is not None:
+            return {"h": step}
+        return {"rtol": self.rtol or 1e-6, "atol": self.atol or 1e-9}
+
+    def simulate(self, method: str | None = None, h: float | None = None) -> SystemRun:
+        """Integrate with the scenario's method and step (or these)."""
+        from ..ivp import solve_ivp
+
+        m = method or self.method
+        kw = self.solver_options(h)
+        r = solve_ivp(self.system, self.t_span, self.y0, method=m, t_eval=self.t_eval, **kw)
+        return SystemRun(self.name, m, kw.get("h"), r.t, r.y.T.copy(), r.status, r.message, r.nfev, r.nsteps)

@@ -7,13 +7,17 @@ import math
 from typing import Any
 
 from .._checks import shown
-from .._schema import Schema, check_table
+from .._schema import KeySpec, Schema, check_table
 from ..compiled import load_function
 from ..control import COMPILED_LAW as COMPILED
 from ..control import LAW_SPECS
 from ..errors import InvalidArgumentError, ModelFileError, UnknownMethodError
 from ..methods import method
 from .arms import ARM_KINDS, Rules, arm_kind, arm_schema, resolve_joint_names
+from .system import SYSTEM_TABLES, validate_system
+
+#: The kinds of scenario: an arm under a controller, the papers' reduced linear arm, a bare ODE system.
+KINDS = ("chain", "reduced-arm", "system")
 
 #: Every gain of every law (``controller.<gain>``), from the core's law registry.
 GAIN_KEYS: tuple[str, ...] = tuple(dict.fromkeys(g.name for spec in LAW_SPECS.values() for g in spec.gains))
@@ -84,21 +88,31 @@ _SCHEMA: Schema = {
     "external_torque": {"function": ("str", True), "params": ("vector", False)},
 }
 
+#: The top-level keys of a scenario of a kind other than "chain", besides its own tables.
+_KIND_KEYS: dict[str, KeySpec] = {
+    "name": ("str", True),
+    "kind": ("str", True),
+    "title": ("str", False),
+    "source": ("str", False),
+    "notes": ("str", False),
+    "initial": ("table", True),
+    "simulation": ("table", True),
+    "outputs": ("table", False),
+}
+
 #: ``kind = "reduced-arm"``: the papers' linear model (rkarm.models.LinearArm), no controller.
 _REDUCED_SCHEMA: Schema = {
-    "": {
-        "name": ("str", True),
-        "kind": ("str", True),
-        "title": ("str", False),
-        "source": ("str", False),
-        "notes": ("str", False),
-        "arm": ("table", True),
-        "initial": ("table", True),
-        "simulation": ("table", True),
-        "outputs": ("table", False),
-    },
+    "": {**_KIND_KEYS, "arm": ("table", True)},
     "arm": {k: ("number", k not in ("T1", "T2")) for k in ("A10", "A11", "B10", "A20", "A21", "B20", "T1", "T2")},
     "initial": {"e": ("vector", True)},
+    "simulation": _SCHEMA["simulation"],
+    "outputs": _SCHEMA["outputs"],
+}
+
+#: ``kind = "system"``: a bare ODE (scenarios/system.py).
+_SYSTEM_SCHEMA: Schema = {
+    "": {**_KIND_KEYS, "system": ("table", True)},
+    **SYSTEM_TABLES,
     "simulation": _SCHEMA["simulation"],
     "outputs": _SCHEMA["outputs"],
 }
@@ -339,8 +353,13 @@ def validate(where: str, data: Any, changed: set[str] | None = None) -> None:
     if kind == "reduced-arm":
         _validate_reduced(where, data)
         return
-    if kind != "chain":
-        raise _fail(where, "kind", f'must be "chain" (default) or "reduced-arm", got {shown(kind)}')
+    if kind == "system":
+        validate_system(where, data, _fail, ScenarioError, _SYSTEM_SCHEMA)
+        _validate_simulation(where, data["simulation"])
+        _check_outputs(where, data)
+        return
+    if kind not in KINDS:
+        raise _fail(where, "kind", f'must be one of {", ".join(KINDS)} ("chain" by default), got {shown(kind)}')
     data = {k: v for k, v in data.items() if k != "kind"}
     _check_table(where, "", data)
     for table in ("arm", "controller", "target", "initial", "simulation", "outputs", "external_torque"):

@@ -16,7 +16,8 @@ import numpy as np
 
 from .. import __version__
 from ..batch import simulate_batch
-from ..scenarios import Scenario
+from ..ensemble import solve_ivp_batch
+from ..scenarios import Scenario, SystemScenario
 from .spec import FORMAT, Sweep, SweepError, _compose, _require_pyarrow
 
 if TYPE_CHECKING:
@@ -29,7 +30,7 @@ class _ChunkJob:
 
     chunk: int
     runs: tuple[int, int]
-    base: Scenario
+    base: Scenario | SystemScenario
     overrides: list[dict[str, Any]]
     columns: list[tuple[str, list[Any]]]
     metrics: tuple[str, ...]
@@ -62,11 +63,8 @@ def _write_atomic(table: Any, path: Path) -> None:
             tmp.unlink()
 
 
-def _run_chunk(job: _ChunkJob) -> int:
-    """Run one chunk and write its files; returns the number of rows. Runs in a Dask worker or locally."""
-    pa = _require_pyarrow()
-    res = simulate_batch(job.base, job.overrides, t_eval=job.t_eval, threads=job.threads or None)
-    n = res.n
+def _parameter_columns(job: _ChunkJob) -> dict[str, Any]:
+    """``run`` and the swept values of the chunk's runs (a list-valued parameter as ``key[i]``)."""
     start, stop = job.runs
     cols: dict[str, Any] = {"run": np.arange(start, stop, dtype=np.int64)}
     for label, values in job.columns:
@@ -76,6 +74,65 @@ def _run_chunk(job: _ChunkJob) -> int:
                 cols[f"{label}[{i}]"] = arr[:, i]
         else:
             cols[label] = np.asarray(values)
+    return cols
+
+
+def _run_chunk(job: _ChunkJob) -> int:
+    """Run one chunk and write its files; returns the number of rows. Runs in a Dask worker or locally."""
+    if isinstance(job.base, SystemScenario):
+        cols, traj = _system_chunk(job, job.base)
+    else:
+        cols, traj = _chain_chunk(job, job.base)
+    pa = _require_pyarrow()
+    meta = {"rkarm.sweep": job.digest, "rkarm.chunk": str(job.chunk)}
+    directory = Path(job.directory)
+    if traj is not None:
+        _write_atomic(pa.table(traj).replace_schema_metadata(meta), _traj_path(directory, job.chunk))
+    _write_atomic(pa.table(cols).replace_schema_metadata(meta), _chunk_path(directory, job.chunk))
+    return job.runs[1] - job.runs[0]
+
+
+def _trajectory_columns(job: _ChunkJob, prefix: str, states: Any) -> dict[str, Any]:
+    """The rows of a trajectory file: ``run``, ``t`` and ``<prefix>_i``; ``states`` is (runs, m, n)."""
+    start, stop = job.runs
+    assert job.t_eval is not None
+    m = len(job.t_eval)
+    traj: dict[str, Any] = {
+        "run": np.repeat(np.arange(start, stop, dtype=np.int64), m),
+        "t": np.tile(np.asarray(job.t_eval), stop - start),
+    }
+    for i in range(states.shape[2]):
+        traj[f"{prefix}_{i + 1}"] = states[:, :, i].reshape(-1)
+    return traj
+
+
+def _system_chunk(job: _ChunkJob, base: SystemScenario) -> tuple[dict[str, Any], dict[str, Any] | None]:
+    """A chunk of a system's sweep: its runs as one :func:`rkarm.solve_ivp_batch` (each run's system and
+    initial state from its overrides; a compiled function is compiled once)."""
+    runs = [base.with_overrides(o) for o in job.overrides]
+    res = solve_ivp_batch(
+        [sc.system for sc in runs], base.t_span, np.array([sc.y0 for sc in runs]), method=base.method,
+        t_eval=job.t_eval, threads=job.threads or None, **base.solver_options(),
+    )  # fmt: skip
+    cols = _parameter_columns(job)
+    for i in range(base.n):
+        cols[f"y_end_{i + 1}"] = res.y_end[:, i]
+    cols["t_end"] = res.t_end
+    cols["status"] = res.status.astype(np.int32)
+    cols["nfev"] = res.nfev.astype(np.int64)
+    cols["nsteps"] = res.nsteps.astype(np.int64)
+    cols["message"] = res.message
+    traj = None
+    if job.t_eval is not None and res.y is not None:
+        traj = _trajectory_columns(job, "y", np.swapaxes(res.y, 1, 2))
+    return cols, traj
+
+
+def _chain_chunk(job: _ChunkJob, base: Scenario) -> tuple[dict[str, Any], dict[str, Any] | None]:
+    """A chunk of an arm's sweep: one :func:`rkarm.simulate_batch` over its overrides."""
+    res = simulate_batch(base, job.overrides, t_eval=job.t_eval, threads=job.threads or None)
+    n = res.n
+    cols = _parameter_columns(job)
     for name in job.metrics:
         for i in range(n):
             cols[f"{name}_{i + 1}"] = res.metrics[name][:, i]
@@ -84,19 +141,10 @@ def _run_chunk(job: _ChunkJob) -> int:
     cols["status"] = res.status.astype(np.int32)
     cols["nsteps"] = res.nsteps.astype(np.int64)
     cols["message"] = res.message
-    meta = {"rkarm.sweep": job.digest, "rkarm.chunk": str(job.chunk)}
-    directory = Path(job.directory)
+    traj = None
     if job.t_eval is not None and res.theta is not None:
-        m = len(job.t_eval)
-        traj: dict[str, Any] = {
-            "run": np.repeat(cols["run"], m),
-            "t": np.tile(np.asarray(job.t_eval), stop - start),
-        }
-        for i in range(n):
-            traj[f"theta_{i + 1}"] = res.theta[:, :, i].reshape(-1)
-        _write_atomic(pa.table(traj).replace_schema_metadata(meta), _traj_path(directory, job.chunk))
-    _write_atomic(pa.table(cols).replace_schema_metadata(meta), _chunk_path(directory, job.chunk))
-    return stop - start
+        traj = _trajectory_columns(job, "theta", res.theta)
+    return cols, traj
 
 
 def _chunk_ok(sweep: Sweep, directory: Path, chunk: int) -> bool:

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..scenarios import Scenario
+from ..scenarios import Scenario, SystemScenario
 from .chunks import _chunk_ok, _chunk_path, _traj_path
 from .spec import Parameter, Sweep, SweepError, _require_pyarrow, load_sweep
 
@@ -76,7 +76,7 @@ class SweepResult:
         return {name: np.asarray(t.column(name).to_numpy(zero_copy_only=False)) for name in t.column_names}
 
     def trajectories(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """With ``record.t_eval``: the times ``(m,)`` and the angles ``(runs, m, n)``."""
+        """With ``record.t_eval``: the times ``(m,)`` and the angles ``(runs, m, n)`` (a system's states)."""
         if self.sweep.t_eval is None:
             raise SweepError(f"{self.sweep.where}: no trajectories were recorded: add record.t_eval to the sweep file")
         pa = _require_pyarrow()
@@ -84,16 +84,26 @@ class SweepResult:
         tables = [pa.parquet.read_table(_traj_path(self.chunks_dir, c)) for c in range(self.sweep.n_chunks)]
         t = pa.concat_tables(tables).sort_by([("run", "ascending"), ("t", "ascending")])
         n, m = self.sweep.n_joints, len(self.sweep.t_eval)
-        theta = np.stack([t.column(f"theta_{i + 1}").to_numpy() for i in range(n)], axis=-1)
-        return np.asarray(self.sweep.t_eval), theta.reshape(self.sweep.n_runs, m, n)
+        prefix = "y" if self.sweep.is_system else "theta"
+        states = np.stack([t.column(f"{prefix}_{i + 1}").to_numpy() for i in range(n)], axis=-1)
+        return np.asarray(self.sweep.t_eval), states.reshape(self.sweep.n_runs, m, n)
+
+    def _which(self, metric: str, joint: int | None) -> str:
+        """`` (joint 2)``, `` (max over joints)``, or nothing for a metric of one number per run."""
+        if metric in ("t_end", "nfev", "nsteps") and self.sweep.is_system:
+            return ""
+        entry = self.sweep.entry
+        return f" ({entry} {joint})" if joint is not None else f" (max over {entry}s)"
 
     def _score(self, cols: dict[str, NDArray[Any]], metric: str, joint: int | None) -> NDArray[np.float64]:
         if metric not in self.sweep.metrics:
             raise SweepError(f"metric {metric!r} is not recorded; the recorded metrics are: {list(self.sweep.metrics)}")
+        if metric in cols:  # one number per run (a system's nfev, t_end, nsteps)
+            return np.asarray(cols[metric], dtype=np.float64)
         n = self.sweep.n_joints
         if joint is not None:
             if not 1 <= joint <= n:
-                raise SweepError(f"joint must be from 1 to {n}, got {joint}")
+                raise SweepError(f"{self.sweep.entry} must be from 1 to {n}, got {joint}")
             return np.asarray(cols[f"{metric}_{joint}"], dtype=np.float64)
         # NaN in any joint (e.g. never settled) makes the run's score NaN: it is not ranked
         per_joint = np.stack([np.asarray(cols[f"{metric}_{i + 1}"], dtype=np.float64) for i in range(n)])
@@ -124,8 +134,7 @@ class SweepResult:
         if limit is not None:
             ok &= self._score(cols, "peak_torque", None) < limit
         order = np.flatnonzero(ok)[np.argsort(score[ok], kind="stable")][:top]
-        which = f"joint {joint}" if joint is not None else "max over joints"
-        lines = [f"# {self.sweep.name}: best runs by {metric} ({which})", ""]
+        lines = [f"# {self.sweep.name}: best runs by {metric}{self._which(metric, joint)}", ""]
         cond = f", peak torque < {limit:g}" if limit is not None else ""
         lines.append(f"{int(ok.sum())} of {self.sweep.n_runs} runs finished with a finite {metric}{cond}.")
         lines.append("")
@@ -209,8 +218,7 @@ class SweepResult:
         ax.set_yticks(range(ys.size), [f"{v:.4g}" for v in ys])
         ax.set_xlabel(x_key)
         ax.set_ylabel(y_key)
-        which = f"joint {joint}" if joint is not None else "max over joints"
-        ax.set_title(f"{self.sweep.name}: {metric} ({which})")
+        ax.set_title(f"{self.sweep.name}: {metric}{self._which(metric, joint)}")
         fig.colorbar(im, ax=ax, label=metric)
         if xs.size * ys.size <= 144:
             finite = grid[np.isfinite(grid)]
@@ -284,7 +292,8 @@ def open_sweep(out_dir: str | Path, sweep: str | Path | Sweep | None = None) -> 
             raise SweepError(f"{out} holds a different sweep than {sw.where} (hash {str(info.get('digest'))[:12]})")
         return SweepResult(sw, out)
     spec = info["spec"]
-    base = Scenario({"name": info["name"], **spec["base"]}, None)
+    kind = SystemScenario if spec["base"].get("kind") == "system" else Scenario
+    base = kind({"name": info["name"], **spec["base"]}, None)
     params = [Parameter(p["key"], p["values"], p["broadcast"], p["joint"]) for p in spec["parameters"]]
     sw = Sweep(
         info["name"], str(info.get("source", info_path)), base, params, spec["combine"], spec["chunk_size"],

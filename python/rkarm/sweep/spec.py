@@ -21,7 +21,7 @@ from .._checks import shown
 from .._files import read_toml_text
 from .._schema import Schema, check_table, is_integer, is_number
 from ..errors import RkarmError
-from ..scenarios import Scenario, ScenarioError, load_scenario, parse_toml
+from ..scenarios import Scenario, ScenarioError, SystemScenario, load_scenario, parse_toml
 from ..scenarios import names as scenario_names
 from ..simulation import METRIC_NAMES
 
@@ -63,6 +63,7 @@ _SCHEMA: Schema = {
         "random": ("table", False),
         "broadcast": ("bool", False),
         "joint": ("integer", False),
+        "component": ("integer", False),
     },
     "grid": {"start": ("number", True), "stop": ("number", True), "num": ("integer", True)},
     "record": {
@@ -72,6 +73,7 @@ _SCHEMA: Schema = {
     "summary": {
         "metric": ("str", False),
         "joint": ("integer", False),
+        "component": ("integer", False),
         "peak_torque_below": ("number", False),
         "top": ("integer", False),
         "heatmap": ("list", False),
@@ -79,6 +81,10 @@ _SCHEMA: Schema = {
 }
 # a random parameter's keys depend on its distribution
 _RANDOM_KEYS = {"uniform": ("low", "high"), "loguniform": ("low", "high"), "normal": ("mean", "std")}
+#: What a sweep of a system (``kind = "system"``) records of each run: the end state (one column per
+#: component, ``y_end_1`` ...), the time it reached, the evaluations of f and the steps.
+SYSTEM_METRICS = ("y_end", "t_end", "nfev", "nsteps")
+
 # keys describing a scenario that do not change its results (left out of the sweep's hash)
 _DESCRIPTIVE = ("name", "title", "source", "notes", "outputs")
 
@@ -149,9 +155,10 @@ class Parameter:
     values : list
         The values, in order (grids and random draws already expanded).
     broadcast : bool
-        Each value is a number given to every joint.
+        Each value is a number given to every joint (every component of a system's list).
     joint : int or None
-        Each value is a number for this joint only (1-based); the other joints keep the base value.
+        Each value is a number for this entry only (1-based): a joint of an arm (``joint = N`` in the file),
+        a component of a system's list (``component = N``); the other entries keep the base value.
     """
 
     key: str
@@ -177,12 +184,14 @@ class Sweep:
     name : str
     where : str
         The sweep file (for messages).
-    base : Scenario
+    base : Scenario or SystemScenario
+        An arm under a controller, or a bare system (``kind = "system"``).
     parameters : list of Parameter
     combine : {"grid", "zip"}
     chunk_size : int
     metrics : tuple of str
-        The recorded metrics (a subset of :data:`rkarm.simulation.METRIC_NAMES`).
+        The recorded metrics (a subset of :data:`rkarm.simulation.METRIC_NAMES`; of :data:`SYSTEM_METRICS`
+        for a system).
     t_eval : list of float or None
         Times at which each run's angles are recorded (trajectory files), or None.
     summary : dict
@@ -191,7 +200,7 @@ class Sweep:
 
     name: str
     where: str
-    base: Scenario
+    base: Scenario | SystemScenario
     parameters: list[Parameter]
     combine: str = "grid"
     chunk_size: int = DEFAULT_CHUNK_SIZE
@@ -218,7 +227,17 @@ class Sweep:
 
     @property
     def n_joints(self) -> int:
+        """The entries of the per-entry metrics: the arm's joints, or the system's components."""
         return self.base.n
+
+    @property
+    def is_system(self) -> bool:
+        return isinstance(self.base, SystemScenario)
+
+    @property
+    def entry(self) -> str:
+        """What the per-entry columns count: ``"joint"``, or ``"component"`` for a system."""
+        return "component" if self.is_system else "joint"
 
     @property
     def labels(self) -> list[str]:
@@ -263,7 +282,7 @@ class Sweep:
         return hashlib.sha256(text.encode()).hexdigest()
 
 
-def _compose(base: Scenario, parameters: Sequence[Parameter], combo: Sequence[Any]) -> dict[str, Any]:
+def _compose(base: Scenario | SystemScenario, parameters: Sequence[Parameter], combo: Sequence[Any]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     n = base.n
     for p, v in zip(parameters, combo, strict=True):
@@ -290,7 +309,7 @@ def _lookup(data: dict[str, Any], dotted: str) -> Any:
     return node
 
 
-def _per_joint(base: Scenario, key: str, n: int) -> list[Any]:
+def _per_joint(base: Scenario | SystemScenario, key: str, n: int) -> list[Any]:
     v = _lookup(base.data, key)
     if is_number(v):
         return [v] * n
@@ -388,7 +407,7 @@ def sweep_from_dict(
                 f'got {lengths}; give them equal lengths or use combine = "grid"'
             )
     metrics, t_eval = _record(where, data.get("record", {}), base)
-    summary = _summary_options(where, data.get("summary", {}), parameters, metrics, base.n)
+    summary = _summary_options(where, data.get("summary", {}), parameters, metrics, base)
     sweep = Sweep(name, where, base, parameters, combine, chunk_size, metrics, t_eval, summary, title)
     if sweep.n_runs == 0:
         raise SweepError(f"{where}: the sweep has no run")
@@ -405,7 +424,7 @@ def sweep_from_dict(
     return sweep
 
 
-def _load_base(where: str, data: dict[str, Any], root: Path) -> Scenario:
+def _load_base(where: str, data: dict[str, Any], root: Path) -> Scenario | SystemScenario:
     if "base" not in data:
         raise SweepError(f"{where}: missing key 'base' (a shipped scenario name or a scenario file)")
     base = data["base"]
@@ -424,8 +443,11 @@ def _load_base(where: str, data: dict[str, Any], root: Path) -> Scenario:
             )
     except ScenarioError as exc:
         raise SweepError(f"{where}: key 'base': {exc}") from None
-    if not isinstance(sc, Scenario):
-        raise SweepError(f"{where}: key 'base': {base!r} is not an arm under a controller (kind = \"chain\")")
+    if not isinstance(sc, Scenario | SystemScenario):
+        raise SweepError(
+            f"{where}: key 'base': {base!r} is neither an arm under a controller (kind = \"chain\") nor a system "
+            '(kind = "system")'
+        )
     return sc
 
 
@@ -455,7 +477,12 @@ def _check_declared_runs(where: str, entries: list[dict[str, Any]], combine: str
 
 
 def _parameter(
-    where: str, i: int, entry: dict[str, Any], base: Scenario, seed: int | None, max_runs: int | None = None
+    where: str,
+    i: int,
+    entry: dict[str, Any],
+    base: Scenario | SystemScenario,
+    seed: int | None,
+    max_runs: int | None = None,
 ) -> Parameter:
     key = entry.get("key")
     at = f"{where}: parameter {i + 1}" + (f" ({key})" if isinstance(key, str) else "")
@@ -479,27 +506,36 @@ def _parameter(
     else:
         values = _random(at, entry["random"], seed, i, max_runs)
     broadcast = entry.get("broadcast", False)
-    joint = entry.get("joint")
+    system = isinstance(base, SystemScenario)
+    index_key, other = ("component", "joint") if system else ("joint", "component")
+    if other in entry:
+        kind = 'a system (kind = "system") has components' if system else "an arm has joints"
+        raise SweepError(f"{at}: key '{other}': {kind}; use {index_key} = N")
+    joint = entry.get(index_key)
     n = base.n
     if joint is not None and not 1 <= joint <= n:
-        raise SweepError(f"{at}: key 'joint' must be an integer from 1 to {n} (the arm's links), got {joint!r}")
+        counted = f"the state's {n} components" if system else "the arm's links"
+        raise SweepError(f"{at}: key '{index_key}' must be an integer from 1 to {n} ({counted}), got {joint!r}")
     if joint is not None and broadcast:
-        raise SweepError(f"{at}: keys 'joint' and 'broadcast' exclude each other")
+        raise SweepError(f"{at}: keys '{index_key}' and 'broadcast' exclude each other")
     current = _lookup(base.data, key)
     if broadcast or joint is not None:
         bad = [v for v in values if not is_number(v)]
         if bad:
-            what = "broadcast = true" if broadcast else "joint"
+            what = "broadcast = true" if broadcast else index_key
             raise SweepError(f"{at}: key '{source}': with {what} every value must be a number, got {bad[0]!r}")
         if joint is not None and current is None:
             raise SweepError(
-                f"{at}: key 'joint': the base scenario has no value of '{key}' to keep for the other joints; "
-                "set one in [overrides]"
+                f"{at}: key '{index_key}': the base scenario has no value of '{key}' to keep for the other "
+                f"{index_key}s; set one in [overrides]"
             )
-    elif isinstance(current, list) and any(is_number(v) for v in values) and key.split(".")[-1] not in _GAINS:
+    elif (
+        isinstance(current, list) and any(is_number(v) for v in values) and (system or key.split(".")[-1] not in _GAINS)
+    ):
         raise SweepError(
-            f"{at}: key '{source}': '{key}' is a list with one entry per joint; give lists of {n} numbers, or "
-            "numbers with broadcast = true (all joints) or joint = N (one joint)"
+            f"{at}: key '{source}': '{key}' is a list with one entry per {index_key}; give lists of "
+            f"{len(current)} numbers, or numbers with broadcast = true (all {index_key}s) or {index_key} = N "
+            f"(one {index_key})"
         )
     param = Parameter(key, values, broadcast, joint)
     for v in values:  # each value alone must make a valid scenario
@@ -573,14 +609,15 @@ def _check_parameter_set(where: str, parameters: list[Parameter]) -> None:
         seen[p.label] = p
 
 
-def _record(where: str, record: Any, base: Scenario) -> tuple[tuple[str, ...], list[float] | None]:
+def _record(where: str, record: Any, base: Scenario | SystemScenario) -> tuple[tuple[str, ...], list[float] | None]:
     _check_table(where, "record", record, "[record]")
-    metrics = record.get("metrics", list(METRIC_NAMES))
+    names = SYSTEM_METRICS if isinstance(base, SystemScenario) else METRIC_NAMES
+    metrics = record.get("metrics", list(names))
     for m in metrics:
-        if m not in METRIC_NAMES:
+        if m not in names:
             raise SweepError(f"{where}: key 'record.metrics': unknown metric {m!r}; the metrics are: "
-                             f"{', '.join(METRIC_NAMES)}")  # fmt: skip
-    ordered = tuple(m for m in METRIC_NAMES if m in metrics)
+                             f"{', '.join(names)}")  # fmt: skip
+    ordered = tuple(m for m in names if m in metrics)
     t_eval: list[float] | None = None
     if "t_eval" in record:
         spec = record["t_eval"]
@@ -601,17 +638,27 @@ def _record(where: str, record: Any, base: Scenario) -> tuple[tuple[str, ...], l
 
 
 def _summary_options(
-    where: str, summary: Any, parameters: list[Parameter], metrics: tuple[str, ...], n: int
+    where: str, summary: Any, parameters: list[Parameter], metrics: tuple[str, ...], base: Scenario | SystemScenario
 ) -> dict[str, Any]:
     _check_table(where, "summary", summary, "[summary]")
     out = dict(summary)
-    metric = out.setdefault("metric", "settling_time" if "settling_time" in metrics else metrics[0])
+    n = base.n
+    system = isinstance(base, SystemScenario)
+    default = "nfev" if system else "settling_time"
+    metric = out.setdefault("metric", default if default in metrics else metrics[0])
     if metric not in metrics:
         raise SweepError(f"{where}: key 'summary.metric': {metric!r} is not recorded (record.metrics: {list(metrics)})")
+    index_key, other = ("component", "joint") if system else ("joint", "component")
+    if other in out:
+        raise SweepError(f"{where}: key 'summary.{other}': this sweep's entries are {index_key}s; use {index_key}")
+    if system and "component" in out:  # one name in the code for "one entry": joint
+        out["joint"] = out.pop("component")
     joint = out.get("joint")
     if joint is not None and not 1 <= joint <= n:
-        raise SweepError(f"{where}: key 'summary.joint' must be an integer from 1 to {n}, got {joint!r}")
+        raise SweepError(f"{where}: key 'summary.{index_key}' must be an integer from 1 to {n}, got {joint!r}")
     limit = out.get("peak_torque_below")
+    if limit is not None and system:
+        raise SweepError(f"{where}: key 'summary.peak_torque_below' belongs to arm sweeps; a system has no torque")
     if limit is not None:
         if not limit > 0:
             raise SweepError(f"{where}: key 'summary.peak_torque_below' must be a number > 0, got {limit!r}")

@@ -10,11 +10,13 @@ and within 1.5x of the built-in ``ThreeBody``):
 
 - SciPy: ``scipy.integrate.solve_ivp(f, ..., method="DOP853", args=(p,))``,
   f the plain Python function ``three_body(t, y, p)``;
-- rkarm, compiled: ``rkarm.compile_rhs`` of that same function (it returns a
-  new array, so numba allocates one per call), of the same formula returning
-  a tuple (``three_body_tuple``: SciPy takes it too, and numba makes no array),
-  and written in place (``three_body_inplace(t, y, dydt, p)``); SciPy is
-  timed on the array and on the tuple form;
+- rkarm, compiled: ``rkarm.compile_rhs`` of that same function (it returns
+  ``np.array([...])``, which compile_rhs compiles as the tuple of its entries:
+  ``rkarm._tuple_return``), of the same function compiled as written (numba
+  allocates an array per call: the A/B of that rewrite), of the same formula
+  returning a tuple (``three_body_tuple``: SciPy takes it too), and written in
+  place (``three_body_inplace(t, y, dydt, p)``); SciPy is timed on the array
+  and on the tuple form;
 - rkarm, built-in: ``rkarm.systems.ThreeBody``, the same formula in Rust.
 
 The final errors against the initial state (the orbit is periodic) are
@@ -137,11 +139,22 @@ def best(run: Callable[[], Any], repeats: int, budget: float = 0.3) -> tuple[flo
     return min(times), out
 
 
+def as_written(f: Callable[..., Any], p: np.ndarray) -> rkarm.CompiledSystem:
+    """``f`` compiled without compile_rhs's rewrite of ``return np.array([...])`` to a tuple."""
+    saved = rkarm.compiled.returning_tuple
+    rkarm.compiled.returning_tuple = lambda fun, n: None
+    try:
+        return rkarm.compile_rhs(f, 4, p)
+    finally:
+        rkarm.compiled.returning_tuple = saved
+
+
 def single_runs(repeats: int) -> dict[str, float]:
     p = np.array([MU])
     span = (0.0, ARENSTORF_PERIOD)
     forms = {"returns an array": three_body, "returns a tuple": three_body_tuple, "in place": three_body_inplace}
     compiled = {form: rkarm.compile_rhs(f, 4, p) for form, f in forms.items()}
+    compiled["returns an array, as written"] = as_written(three_body, p)
     rows: dict[str, Callable[[], np.ndarray]] = {}
     for form in ("returns an array", "returns a tuple"):
         rows[f"SciPy DOP853, Python f ({form})"] = lambda f=forms[form]: scipy.integrate.solve_ivp(
@@ -157,15 +170,16 @@ def single_runs(repeats: int) -> dict[str, float]:
     ).y[:, -1]
     times = {}
     print("single run, Arenstorf over one period, DOP853 at rtol = atol = 1e-10")
-    print(f"{'':50} {'time':>11} {'error':>9}")
+    print(f"{'':58} {'time':>11} {'error':>9}")
     for name, run in rows.items():
         times[name], y_end = best(run, repeats if "SciPy" not in name else max(3, repeats // 2))
-        print(f"{name:50} {times[name] * 1e3:8.3f} ms {np.abs(y_end - ARENSTORF_Y0).max():9.2e}")
+        print(f"{name:58} {times[name] * 1e3:8.3f} ms {np.abs(y_end - ARENSTORF_Y0).max():9.2e}")
     builtin_t = times["rkarm DOP853, built-in ThreeBody"]
-    for form in forms:
+    for form in compiled:
         t = times[f"rkarm DOP853, compiled f ({form})"]
         # the in-place form does not run under SciPy: its Python twin is the array form
-        scipy_t = times[f"SciPy DOP853, Python f ({'returns an array' if form == 'in place' else form})"]
+        twin = "returns a tuple" if form == "returns a tuple" else "returns an array"
+        scipy_t = times[f"SciPy DOP853, Python f ({twin})"]
         print(
             f"compiled f ({form}): {scipy_t / t:6.1f}x SciPy (target >= {TARGET_SCIPY:.0f}x: "
             f"{'met' if scipy_t / t >= TARGET_SCIPY else 'NOT met'}), {t / builtin_t:4.2f}x the built-in's time "

@@ -745,3 +745,100 @@ def test_a_scenario_file_names_an_external_torque(tmp_path, monkeypatch) -> None
 def test_a_bad_external_torque_in_a_file_is_named(tmp_path, table: str, match: str) -> None:
     with pytest.raises(rkarm.scenarios.ScenarioError, match=match):
         rkarm.load_scenario(_external_files(tmp_path, table))
+
+
+# --- np.array([...]) returned: compiled as the tuple of its entries ---------------------------------------------
+
+
+def three_body_array(t, y, p):
+    """three_body written as SciPy users write it: a new array of the four derivatives returned."""
+    mu = p[0]
+    mu1 = 1.0 - mu
+    r1 = (y[0] + mu) * (y[0] + mu) + y[1] * y[1]
+    r2 = (y[0] - mu1) * (y[0] - mu1) + y[1] * y[1]
+    d1 = r1 * np.sqrt(r1)
+    d2 = r2 * np.sqrt(r2)
+    return np.array([
+        y[2],
+        y[3],
+        y[0] + 2.0 * y[3] - mu1 * (y[0] + mu) / d1 - mu * (y[0] - mu1) / d2,
+        y[1] - 2.0 * y[2] - mu1 * y[1] / d1 - mu * y[1] / d2,
+    ])  # fmt: skip
+
+
+def _annotated(t: float, y: NotDefinedHere, p: NotDefinedHere) -> NotDefinedHere:  # noqa: F821 (never evaluated)
+    return np.array([y[1], -y[0]])
+
+
+def _kept_closure(scale):
+    def f(t, y, p):
+        return np.array([scale * y[0], y[1]])
+
+    return f
+
+
+def _kept_default(t, y, p, k=2.0):
+    return np.array([k * y[0], y[1]])
+
+
+def _kept_assigned(t, y, p):
+    out = np.array([y[1], -y[0]])
+    return out
+
+
+def _kept_int_dtype(t, y, p):
+    return np.array([y[1], -y[0]], dtype=np.int64)
+
+
+def _kept_starred(t, y, p):
+    return np.array([*y])
+
+
+def _rewritten_with_nested(t, y, p):
+    def inner(a):
+        return np.array([a, a])
+
+    if y[0] > 0:
+        return np.asarray([y[1], -y[0]], dtype=np.float64)
+    return np.array([y[1], -y[0] + inner(0.0)[0]])
+
+
+def test_an_array_returned_from_a_list_display_is_rewritten_as_a_tuple_and_only_then() -> None:
+    from rkarm._tuple_return import returning_tuple
+
+    fast = returning_tuple(three_body_array, 4)
+    assert fast is not None and fast is not three_body_array
+    y, p = np.array([0.3, -0.2, 0.1, 0.4]), np.array([MU])
+    value = fast(0.0, y, p)
+    assert isinstance(value, tuple)
+    np.testing.assert_array_equal(np.array(value), three_body_array(0.0, y, p))  # the same expressions
+    nested = returning_tuple(_rewritten_with_nested, 2)
+    assert nested is not None
+    for y0 in ([1.0, 2.0], [-1.0, 2.0]):  # both returns rewritten, the nested function's left alone
+        assert nested(0.0, np.array(y0), p) == tuple(_rewritten_with_nested(0.0, np.array(y0), p))
+    annotated = returning_tuple(_annotated, 2)  # the module's lazy annotations stay unevaluated
+    assert annotated is not None and annotated(0.0, np.array([1.0, 2.0]), p) == (2.0, -1.0)
+    assert returning_tuple(three_body_array, 3) is None  # not n entries
+    for kept in (_kept_closure(2.0), _kept_default, _kept_assigned, _kept_int_dtype, _kept_starred, decay):
+        assert returning_tuple(kept, 2) is None, kept
+    assert returning_tuple(lambda t, y, p: np.array([y[1], -y[0]]), 2) is None
+
+
+def test_the_array_form_compiles_to_the_tuple_forms_numbers(arenstorf: rkarm.CompiledSystem) -> None:
+    array_form = rkarm.compile_rhs(three_body_array, n=4, params=[MU])
+    a = rkarm.solve_ivp(array_form, (0.0, PERIOD), Y0, **TIGHT)
+    b = rkarm.solve_ivp(arenstorf, (0.0, PERIOD), Y0, **TIGHT)  # the in-place form
+    np.testing.assert_array_equal(a.y, b.y)
+    assert a.nfev == b.nfev
+
+
+def test_a_rewrite_that_does_not_compile_falls_back_to_the_function_as_written(monkeypatch) -> None:
+    import rkarm.compiled
+
+    def broken(t, y, p):
+        return (undefined_name, y[0])  # noqa: F821 (numba cannot type it: the rewrite's compile fails)
+
+    monkeypatch.setattr(rkarm.compiled, "returning_tuple", lambda fun, n: broken)
+    rhs = rkarm.compile_rhs(decay, n=2, params=[0.5])
+    res = rkarm.solve_ivp(rhs, (0.0, 1.0), [1.0, 2.0], method="RK4", h=0.01)
+    np.testing.assert_allclose(res.y[:, -1], np.exp(-0.5) * np.array([1.0, 2.0]), rtol=1e-9)

@@ -37,6 +37,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _checks as checks
 from . import _core
+from ._tuple_return import returning_tuple
 from .errors import InvalidArgumentError, NotSupportedError, ShapeError
 from .systems import BuiltinSystem
 
@@ -409,12 +410,22 @@ def _cfunc(
     inplace: bool,
     role: str,
     shape: tuple[int, ...],
+    rewrite: bool = True,
 ) -> Any:
     """``fun`` compiled by numba and wrapped in a cfunc of the C signature: its input array of
     ``inputs[0] * inputs[1]`` values is handed to fun as ``inputs[0]`` arrays (1 for a right-hand side's
     y, 2 for an external torque's theta, theta', 6 for a law's theta, theta', theta_d, theta_d', theta_d'', x),
     its output has ``shape``. A
-    returned tuple of numbers is stored without an array made per call; anything else through numpy."""
+    returned tuple of numbers is stored without an array made per call; anything else through numpy. A
+    function returning ``np.array([e1, ..., en])`` is first tried as the same function returning the tuple
+    (rkarm._tuple_return: the same numbers without an allocation per call), then as written."""
+    if rewrite and not inplace and len(shape) == 1:
+        fast = returning_tuple(fun, shape[0])
+        if fast is not None:
+            try:
+                return _cfunc(numba, fast, inputs, m, inplace, role, shape, rewrite=False)
+            except InvalidArgumentError:
+                pass  # compiled as written below, with its own error if it has one
     for store in _stores(numba, shape):
         try:
             return numba.cfunc(_C_TYPE(numba), error_model="numpy")(

@@ -61,11 +61,13 @@ pub fn solve_ivp_batch<'py>(
         let y0s: Vec<Vec<f64>> = y0.as_array().rows().into_iter().map(|r| r.to_vec()).collect();
         let inner: Vec<Builtin> = systems.iter().map(|s| s.inner.clone()).collect();
         let progress = progress.map(Bound::unbind);
-        // one kind of system throughout: its own right-hand side inlines into the stages
-        let compiled: Option<Vec<_>> =
-            inner.iter().map(|s| if let Builtin::Compiled(c) = s { Some(c.clone()) } else { None }).collect();
-        let (result, polled) = match compiled {
-            Some(c) => polled_ensemble(py, method, &c, &y0s, &opts, progress),
+        // one kind of system throughout: its own right-hand side inlines into the stages (the
+        // enum's, a match over every kind, is called instead)
+        let (result, polled) = match Kind::of(&inner) {
+            Some(Kind::Compiled(c)) => polled_ensemble(py, method, &c, &y0s, &opts, progress),
+            Some(Kind::ThreeBody(c)) => polled_ensemble(py, method, &c, &y0s, &opts, progress),
+            Some(Kind::Kepler(c)) => polled_ensemble(py, method, &c, &y0s, &opts, progress),
+            Some(Kind::Linear(c)) => polled_ensemble(py, method, &c, &y0s, &opts, progress),
             None => polled_ensemble(py, method, &inner, &y0s, &opts, progress),
         };
         let runs = result.map_err(|e| to_py(py, e))?;
@@ -81,6 +83,37 @@ pub fn solve_ivp_batch<'py>(
         }
         Ok(d)
     })
+}
+
+/// The systems of an ensemble when they are all of one kind that inlines.
+enum Kind {
+    Compiled(Vec<rkarm_core::integrate::compiled::CompiledSystem>),
+    ThreeBody(Vec<rkarm_core::integrate::system::ThreeBody>),
+    Kepler(Vec<rkarm_core::integrate::system::Kepler>),
+    Linear(Vec<rkarm_core::integrate::system::LinearSystem>),
+}
+
+impl Kind {
+    fn of(systems: &[Builtin]) -> Option<Kind> {
+        fn all<T: Clone>(systems: &[Builtin], pick: impl Fn(&Builtin) -> Option<&T>) -> Option<Vec<T>> {
+            systems.iter().map(|s| pick(s).cloned()).collect()
+        }
+        match systems.first()? {
+            Builtin::Compiled(_) => {
+                all(systems, |s| if let Builtin::Compiled(c) = s { Some(c) } else { None }).map(Kind::Compiled)
+            }
+            Builtin::ThreeBody(_) => {
+                all(systems, |s| if let Builtin::ThreeBody(c) = s { Some(c) } else { None }).map(Kind::ThreeBody)
+            }
+            Builtin::Kepler(_) => {
+                all(systems, |s| if let Builtin::Kepler(c) = s { Some(c) } else { None }).map(Kind::Kepler)
+            }
+            Builtin::Linear(_) => {
+                all(systems, |s| if let Builtin::Linear(c) = s { Some(c) } else { None }).map(Kind::Linear)
+            }
+            _ => None,
+        }
+    }
 }
 
 fn polled_ensemble<S: OdeSystem + Clone + Send + Sync>(

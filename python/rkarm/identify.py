@@ -31,13 +31,10 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import signal
-from scipy.integrate import cumulative_trapezoid
-from scipy.linalg import expm
-from scipy.optimize import least_squares
 
 from .errors import IdentificationWarning, InvalidArgumentError
 
@@ -117,8 +114,17 @@ class LtiFit:
         return _simulate(self.numerator, self.denominator, self.x0, np.asarray(t, float), np.asarray(u, float))
 
 
+def _signal() -> Any:
+    """scipy.signal, imported when first needed (as SciPy's other modules here are): it takes most of a
+    second, and `import rkarm` (every CLI command, every Dask worker) needs it only to identify a model."""
+    import scipy.signal
+
+    return scipy.signal
+
+
 def _simulate(num: Array, den: Array, x0: Array, t: Array, u: Array) -> Array:
     """The response of num/den from the state x0 (tf2ss coordinates) at t[0], input u linearly interpolated."""
+    signal = _signal()
     with warnings.catch_warnings():
         # a zero numerator (the free response from x0 alone) is legitimate here
         warnings.simplefilter("ignore", signal.BadCoefficients)
@@ -175,6 +181,8 @@ def _discretise(den: Array, h: float) -> tuple[Array, Array, Array]:
     M[n - 1, :n] = -den[1:][::-1] * h
     M[n - 1, n] = h
     M[n, n + 1] = 1.0
+    from scipy.linalg import expm
+
     E = expm(M)
     F, G1 = E[:n, :n], E[:n, n + 1]
     return F, E[:n, n] - G1, G1
@@ -184,6 +192,7 @@ def _filtered(den: Array, h: float, x: Array, count: int) -> Array:
     """Columns w^(0..count-1) of den(s) w = x from rest, and the n free responses of den: (N, count + n)."""
     n = den.size - 1
     F, G0, G1 = _discretise(den, h)
+    signal = _signal()
     # xi_k = x_k - G1 u_k obeys xi_{k+1} = F xi_k + (F G1 + G0) u_k: a standard discrete system
     num_z, den_z = signal.ss2tf(F, (F @ G1 + G0)[:, None], np.eye(n)[:count], G1[:count, None])
     cols = [signal.lfilter(num_z[j], den_z, x) for j in range(count)]
@@ -239,9 +248,11 @@ class _Problem:
 
 def _integrals(t: Array, x: Array, k: int) -> list[Array]:
     """x, I x, I^2 x, ..., I^k x: repeated cumulative trapezoidal integrals from t[0]."""
+    import scipy.integrate
+
     out = [x]
     for _ in range(k):
-        out.append(cumulative_trapezoid(out[-1], t, initial=0.0))
+        out.append(scipy.integrate.cumulative_trapezoid(out[-1], t, initial=0.0))
     return out
 
 
@@ -441,12 +452,14 @@ SEARCHES = 3
 
 
 def _output_error(problem: _Problem, starts: list[Array]) -> tuple[Array, bool]:
+    import scipy.optimize
+
     ranked = sorted(starts, key=problem.cost)
     best: tuple[float, Array, bool] | None = None
     for a0 in ranked[:SEARCHES]:
         if not np.all(np.isfinite(problem.basis(a0))):  # a response that overflows: no search from there
             continue
-        sol = least_squares(
+        sol = scipy.optimize.least_squares(
             problem.residual,
             a0,
             method="lm",

@@ -842,3 +842,33 @@ def test_a_rewrite_that_does_not_compile_falls_back_to_the_function_as_written(m
     rhs = rkarm.compile_rhs(decay, n=2, params=[0.5])
     res = rkarm.solve_ivp(rhs, (0.0, 1.0), [1.0, 2.0], method="RK4", h=0.01)
     np.testing.assert_allclose(res.y[:, -1], np.exp(-0.5) * np.array([1.0, 2.0]), rtol=1e-9)
+
+
+def _local_np(t, y, p):
+    import numpy as np  # a local name np: not the module's (the check reads the function's locals)
+
+    return np.array([y[1], -y[0]])
+
+
+def test_the_rewrite_needs_the_functions_own_source(tmp_path, monkeypatch) -> None:
+    import functools
+    import importlib
+    import sys
+
+    from rkarm._tuple_return import returning_tuple
+
+    module = tmp_path / "edited_rhs.py"
+    module.write_text("import numpy as np\n\ndef f(t, y, p):\n    return np.array([y[1], -y[0]])\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    f = importlib.import_module("edited_rhs").f
+    assert returning_tuple(f, 2) is not None
+    module.write_text("import numpy as np\n\ndef f(t, y, p):\n    return np.array([y[1], -100.0 * y[0]])\n")
+    assert returning_tuple(f, 2) is None  # the file no longer holds f's code: compiled as f is
+    del sys.modules["edited_rhs"]
+
+    @functools.wraps(three_body_array)
+    def wrapper(t, y, p):
+        return np.array([0.0, 0.0, 0.0, 0.0])
+
+    assert returning_tuple(wrapper, 4) is None  # inspect would read three_body_array's source
+    assert returning_tuple(_local_np, 2) is None

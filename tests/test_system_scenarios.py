@@ -193,8 +193,8 @@ def test_the_shipped_system_sweep_rows_equal_their_runs_alone(tmp_path: Path) ->
     np.testing.assert_array_equal(again.table()["y_end_1"], t["y_end_1"])
 
 
-def sweep_of_oscillator(tmp_path: Path, **extra: Any) -> rkarm.sweep.Sweep:
-    base = write_oscillator(tmp_path)
+def sweep_of_oscillator(tmp_path: Path, *, write: bool = True, **extra: Any) -> rkarm.sweep.Sweep:
+    base = write_oscillator(tmp_path) if write else tmp_path / "oscillator.toml"
     data = {
         "name": "k-sweep", "base": str(base), "chunk_size": 3,
         "parameter": [{"key": "system.params", "component": 1, "values": [1.0, 4.0, 9.0, 16.0, 25.0]}],
@@ -232,7 +232,9 @@ def test_a_system_sweep_on_a_local_dask_cluster_compiles_there_and_gives_the_sam
     [
         ({"key": "initial.y", "values": [0.5, 1.0]}, {}, "one entry per component; give lists of 2 numbers"),
         ({"key": "initial.y", "joint": 1, "values": [0.5]}, {}, "a system (kind = \"system\") has components"),
-        ({"key": "initial.y", "component": 3, "values": [0.5]}, {}, "from 1 to 2 (the state's 2 components)"),
+        ({"key": "initial.y", "component": 3, "values": [0.5]}, {}, "from 1 to 2 (the 2 entries of the base's"),
+        ({"key": "system.params", "component": 2, "values": [0.5]}, {}, "from 1 to 1 (the 1 entries of the base's"),
+        ({"key": "initial.y", "values": [[1.0, 0.0, 0.0]]}, {}, "has 3 entries; the base's 'initial.y' has 2"),
         ({"key": "simulation.h", "values": [0.1]}, {}, "cannot be swept"),
         ({"key": "system.params", "values": [[float("nan")]]}, {}, "entry 0 is nan"),
         ({"key": "initial.y", "component": 1, "values": [0.5]}, {"summary": {"peak_torque_below": 1.0}},
@@ -259,3 +261,35 @@ def test_an_arm_sweep_refuses_component_and_the_shipped_system_sweep_parses() ->
     with pytest.raises(SweepError, match="an arm has joints; use joint = N"):
         sweep_from_dict(data, where="gains.toml", root=HERE)
     assert load_sweep(HERE / "example-arenstorf.toml").summary["metric"] == "nfev"
+
+
+def test_broadcast_fills_a_list_of_its_own_length_not_the_states(tmp_path: Path) -> None:
+    base = write_oscillator(tmp_path)
+    data = {"base": str(base), "parameter": [{"key": "system.params", "broadcast": True, "values": [9.0]}]}
+    sw = sweep_from_dict(data, where="b.toml", root=tmp_path)
+    assert sw.overrides(0) == {"system.params": [9.0]}  # one parameter, whatever the state's length
+
+
+def test_an_edited_function_file_makes_another_sweep(tmp_path: Path) -> None:
+    sw = sweep_of_oscillator(tmp_path)
+    run_sweep(sw, tmp_path / "o", progress=False)
+    model = tmp_path / "model.py"
+    model.write_text(model.read_text().replace("-p[0] * y[0]", "-2.0 * p[0] * y[0]"))
+    edited = sweep_of_oscillator(tmp_path, write=False)
+    assert edited.digest != sw.digest
+    with pytest.raises(SweepError, match="holds a different sweep"):
+        run_sweep(edited, tmp_path / "o", resume=True, progress=False)  # no chunk of the old model is kept
+
+
+def test_a_scenarios_kind_cannot_be_overridden() -> None:
+    with pytest.raises(ScenarioError, match="kind cannot be overridden"):
+        rkarm.load_scenario("arenstorf").with_overrides({"kind": "chain"})
+
+
+def test_a_sweep_checks_each_compiled_runs_output_shape_before_it_runs(tmp_path: Path) -> None:
+    before = sweep_of_oscillator(tmp_path).digest
+    (tmp_path / "model.py").write_text("def oscillator(t, y, p):\n    return (y[1], -p[0] * y[0], 0.0)\n")
+    wrong = sweep_of_oscillator(tmp_path, write=False)
+    assert wrong.digest != before
+    with pytest.raises(rkarm.errors.ShapeError, match=r"returned shape \(3,\); it must return \(2,\)"):
+        run_sweep(wrong, tmp_path / "o", progress=False)

@@ -482,7 +482,7 @@ def _cmd_scenarios(args: argparse.Namespace, console: Console) -> int:
         if isinstance(sc, Scenario):
             cells.append([name, str(sc.n), f"{sc.controller.law}\n{sc.method}, h = {sc.h}", sc.title])
         elif isinstance(sc, SystemScenario):
-            step = f"h = {sc.h}" if sc.h is not None else f"rtol = {sc.rtol:g}"
+            step = f"h = {sc.h}" if sc.h is not None else f"rtol = {sc.solver_options()['rtol']:g}"
             cells.append([name, "-", f"(system, n = {sc.n})\n{sc.method}, {step}", sc.title])
         else:
             cells.append([name, "2", f"(reduced arm)\n{sc.method}, h = {sc.h}", sc.title])

@@ -129,6 +129,11 @@ class _ScenarioFile:
                 raise ScenarioError(
                     f"override {dotted!r}: expected a dotted scenario key such as 'controller.kp' (a string)"
                 )
+            if parts == ["kind"]:
+                raise ScenarioError(
+                    "override 'kind': a scenario's kind cannot be overridden; load a scenario of the other kind",
+                    "kind",
+                )
             node = data
             for p in parts[:-1]:
                 child = node.get(p, {})

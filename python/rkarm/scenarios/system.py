@@ -151,6 +151,11 @@ def _compiled(function: str, jac: str | None, n: int, n_params: int, stamps: tup
                 "functions (rkarm compiles them) or both compiled"
             )
         return CompiledSystem(fun, n, np.zeros(n_params), jac=jac_fun)
+    if jac_fun is not None and is_compiled_function(jac_fun):
+        raise InvalidArgumentError(
+            f"system.jac: {jac} is compiled but system.function is a Python function; give both as Python "
+            "functions (rkarm compiles them) or both compiled"
+        )
     return compile_rhs(fun, n, np.zeros(n_params), jac=jac_fun)
 
 

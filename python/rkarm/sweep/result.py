@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..scenarios import Scenario, SystemScenario
+from ..scenarios import Scenario, ScenarioError, SystemScenario
 from .chunks import _chunk_ok, _chunk_path, _traj_path
 from .spec import Parameter, Sweep, SweepError, _require_pyarrow, load_sweep
 
@@ -67,7 +67,8 @@ class SweepResult:
     def table(self) -> dict[str, NDArray[Any]]:
         """All chunks as a dict of numpy columns, sorted by run: ``run``, the parameters (by
         :attr:`Sweep.labels`; a list-valued parameter as ``key[i]``), the recorded metrics per joint
-        (``settling_time_1`` ...), ``final_theta_i``, ``status``, ``nsteps``, ``message``."""
+        (``settling_time_1`` ...), ``final_theta_i``, ``status``, ``nsteps``, ``message``; for a system
+        ``y_end_i``, ``t_end``, ``status``, ``nfev``, ``nsteps``, ``message``."""
         return dict(self._table)
 
     @functools.cached_property
@@ -87,6 +88,11 @@ class SweepResult:
         prefix = "y" if self.sweep.is_system else "theta"
         states = np.stack([t.column(f"{prefix}_{i + 1}").to_numpy() for i in range(n)], axis=-1)
         return np.asarray(self.sweep.t_eval), states.reshape(self.sweep.n_runs, m, n)
+
+    @property
+    def _default_metric(self) -> str:
+        """What a summary ranks by when neither it nor the sweep file says: settling time, or nfev for a system."""
+        return "nfev" if self.sweep.is_system else "settling_time"
 
     def _which(self, metric: str, joint: int | None) -> str:
         """`` (joint 2)``, `` (max over joints)``, or nothing for a metric of one number per run."""
@@ -120,10 +126,11 @@ class SweepResult:
         """A Markdown table of the best runs: the smallest ``metric`` (max over the joints, or of one joint),
         among finished runs with a finite value whose peak torque (max over joints) stays below the limit.
 
-        Parameters default to the sweep file's ``[summary]`` (metric ``settling_time``, top 10).
+        Parameters default to the sweep file's ``[summary]`` (metric ``settling_time``, or ``nfev`` for a
+        system, top 10). ``joint`` is one entry: a joint of an arm, or a component of a system's end state.
         """
         opts = self.sweep.summary
-        metric = metric or opts.get("metric", "settling_time")
+        metric = metric or opts.get("metric", self._default_metric)
         joint = joint if joint is not None else opts.get("joint")
         limit = peak_torque_below if peak_torque_below is not None else opts.get("peak_torque_below")
         top = top or opts.get("top", 10)
@@ -188,7 +195,7 @@ class SweepResult:
 
         labels = self.sweep.labels
         default = self.sweep.summary.get("heatmap", labels[:2])
-        metric = metric or self.sweep.summary.get("metric", "settling_time")
+        metric = metric or self.sweep.summary.get("metric", self._default_metric)
         assert metric is not None
         x_key = x_key or (default[0] if len(default) > 0 else None)
         y_key = y_key or (default[1] if len(default) > 1 else None)
@@ -293,12 +300,18 @@ def open_sweep(out_dir: str | Path, sweep: str | Path | Sweep | None = None) -> 
         return SweepResult(sw, out)
     spec = info["spec"]
     kind = SystemScenario if spec["base"].get("kind") == "system" else Scenario
-    base = kind({"name": info["name"], **spec["base"]}, None)
+    try:
+        base = kind({"name": info["name"], **spec["base"]}, None)
+    except ScenarioError as exc:  # a compiled function's file moved, say: it is loaded to check the scenario
+        raise SweepError(f"{info_path}: the recorded base scenario no longer loads: {exc}") from None
     params = [Parameter(p["key"], p["values"], p["broadcast"], p["joint"]) for p in spec["parameters"]]
     sw = Sweep(
         info["name"], str(info.get("source", info_path)), base, params, spec["combine"], spec["chunk_size"],
         tuple(spec["metrics"]), spec["t_eval"], dict(info.get("summary", {})), str(info.get("title", "")),
     )  # fmt: skip
     if sw.digest != info["digest"]:
-        raise SweepError(f"{info_path}: the recorded spec does not match its hash; the file was edited")
+        raise SweepError(
+            f"{info_path}: the recorded spec does not match its hash; the file, or a function file the scenario "
+            "names, was edited since the sweep ran"
+        )
     return SweepResult(sw, out)

@@ -265,7 +265,7 @@ class Sweep:
     def canonical(self) -> dict[str, Any]:
         """Everything that determines the results, as JSON-ready data (what :attr:`digest` hashes)."""
         base = {k: v for k, v in self.base.data.items() if k not in _DESCRIPTIVE}
-        return {
+        out = {
             "format": FORMAT,
             "base": base,
             "parameters": [p.canonical() for p in self.parameters],
@@ -274,6 +274,10 @@ class Sweep:
             "metrics": list(self.metrics),
             "t_eval": self.t_eval,
         }
+        files = _function_files(self.base.data)
+        if files:  # an edited function file is another sweep: its chunks are not resumed into this one's
+            out["function_files"] = files
+        return out
 
     @functools.cached_property
     def digest(self) -> str:
@@ -282,10 +286,28 @@ class Sweep:
         return hashlib.sha256(text.encode()).hexdigest()
 
 
+def _function_files(data: dict[str, Any]) -> dict[str, str]:
+    """SHA-256 of each Python file the scenario's compiled functions come from ("file.py:name"), by spec."""
+    specs = [
+        (data.get(table) or {}).get(key)
+        for table, key in (("controller", "function"), ("external_torque", "function"), ("system", "function"),
+                           ("system", "jac"))
+    ]  # fmt: skip
+    out: dict[str, str] = {}
+    for spec in specs:
+        if isinstance(spec, str) and ".py:" in spec:
+            path = Path(spec.rpartition(":")[0])
+            try:
+                out[spec] = hashlib.sha256(path.read_bytes()).hexdigest()
+            except OSError:
+                out[spec] = "unreadable"
+    return out
+
+
 def _compose(base: Scenario | SystemScenario, parameters: Sequence[Parameter], combo: Sequence[Any]) -> dict[str, Any]:
     out: dict[str, Any] = {}
-    n = base.n
     for p, v in zip(parameters, combo, strict=True):
+        n = _entries(base, p.key)
         if p.joint is not None:
             current = out.get(p.key)
             if current is None:
@@ -298,6 +320,16 @@ def _compose(base: Scenario | SystemScenario, parameters: Sequence[Parameter], c
         else:
             out[p.key] = copy.deepcopy(v)
     return out
+
+
+def _entries(base: Scenario | SystemScenario, key: str) -> int:
+    """How many entries a list-valued key has: one per joint of an arm; for a system, as many as the base's
+    list of that key (the state for ``initial.y``, the parameters for ``system.params``)."""
+    if isinstance(base, SystemScenario):
+        current = _lookup(base.data, key)
+        if isinstance(current, list):
+            return len(current)
+    return base.n
 
 
 def _lookup(data: dict[str, Any], dotted: str) -> Any:
@@ -512,13 +544,27 @@ def _parameter(
         kind = 'a system (kind = "system") has components' if system else "an arm has joints"
         raise SweepError(f"{at}: key '{other}': {kind}; use {index_key} = N")
     joint = entry.get(index_key)
-    n = base.n
+    current = _lookup(base.data, key)
+    n = _entries(base, key)
+    if system and (joint is not None or broadcast) and not isinstance(current, list):
+        what = "component = N" if joint is not None else "broadcast = true"
+        raise SweepError(
+            f"{at}: key '{index_key if joint is not None else 'broadcast'}': {what} sets entries of a list, but the "
+            f"base's '{key}' is {'missing' if current is None else 'not a list'}; give the whole value instead"
+        )
     if joint is not None and not 1 <= joint <= n:
-        counted = f"the state's {n} components" if system else "the arm's links"
+        counted = f"the {n} entries of the base's '{key}'" if system else "the arm's links"
         raise SweepError(f"{at}: key '{index_key}' must be an integer from 1 to {n} ({counted}), got {joint!r}")
     if joint is not None and broadcast:
         raise SweepError(f"{at}: keys '{index_key}' and 'broadcast' exclude each other")
-    current = _lookup(base.data, key)
+    if system and isinstance(current, list):
+        # one column per entry: every run's list has the base's length
+        odd = next((v for v in values if isinstance(v, list) and len(v) != len(current)), None)
+        if odd is not None:
+            raise SweepError(
+                f"{at}: key '{source}': the value {shown(odd)} has {len(odd)} entries; the base's '{key}' has "
+                f"{len(current)}, and every run of a sweep keeps that length"
+            )
     if broadcast or joint is not None:
         bad = [v for v in values if not is_number(v)]
         if bad:

@@ -7,14 +7,6 @@ use std::sync::OnceLock;
 
 include!(concat!(env!("OUT_DIR"), "/builtin_methods.rs"));
 
-/// Every built-in method, by family.
-#[derive(Debug, Default)]
-pub struct Registry {
-    pub tableaux: Vec<ExactTableau>,
-    pub means: Vec<MeanSpec>,
-    pub limiting: Vec<LimitingSpec>,
-}
-
 /// A built-in method of any family.
 #[derive(Debug, Clone, Copy)]
 pub enum BuiltinMethod<'a> {
@@ -38,49 +30,93 @@ impl BuiltinMethod<'_> {
             BuiltinMethod::Limiting(m) => &m.aliases,
         }
     }
+    /// Tableaux first, then the nonlinear means, then the limiting formulas (the order of `all`).
+    fn family_rank(&self) -> u8 {
+        match self {
+            BuiltinMethod::Tableau(_) => 0,
+            BuiltinMethod::Mean(_) => 1,
+            BuiltinMethod::Limiting(_) => 2,
+        }
+    }
 }
 
-static REGISTRY: OnceLock<std::result::Result<Registry, CoreError>> = OnceLock::new();
+/// A method file's method, parsed and checked.
+#[derive(Debug)]
+enum Built {
+    Tableau(ExactTableau),
+    Mean(MeanSpec),
+    Limiting(LimitingSpec),
+}
 
-/// Parse one method file of any family.
-fn load_into(reg: &mut Registry, file: &str, text: &str) -> Result<()> {
+/// One built-in method file: its names are read with every file's, its method is built (checked, its
+/// order computed from the rooted trees, exactly) the first time it is asked for. Building them all
+/// takes most of a second, and a run needs one or two.
+#[derive(Debug)]
+struct Entry {
+    file: &'static str,
+    text: &'static str,
+    name: String,
+    aliases: Vec<String>,
+    method: OnceLock<Result<Built>>,
+}
+
+impl Entry {
+    fn read(file: &'static str, text: &'static str) -> Result<Entry> {
+        let origin = format!("methods/{file}");
+        let table = parse_table(text, &origin)?;
+        let name = table.get("name").and_then(|v| v.as_str()).map(str::to_string);
+        let name = name.ok_or_else(|| CoreError::file(&origin, "name", "expected a string".to_string()))?;
+        let aliases = match table.get("aliases").and_then(|v| v.as_array()) {
+            Some(list) => list.iter().filter_map(|v| v.as_str().map(str::to_string)).collect(),
+            None => Vec::new(),
+        };
+        Ok(Entry { file, text, name, aliases, method: OnceLock::new() })
+    }
+
+    fn method(&'static self) -> Result<BuiltinMethod<'static>> {
+        match self.method.get_or_init(|| build(self.file, self.text)) {
+            Ok(Built::Tableau(m)) => Ok(BuiltinMethod::Tableau(m)),
+            Ok(Built::Mean(m)) => Ok(BuiltinMethod::Mean(m)),
+            Ok(Built::Limiting(m)) => Ok(BuiltinMethod::Limiting(m)),
+            Err(e) => Err(e.clone()),
+        }
+    }
+
+    fn is_called(&self, key: &str) -> bool {
+        normalise(&self.name) == key || self.aliases.iter().any(|a| normalise(a) == key)
+    }
+}
+
+/// Parse and check one method file of any family.
+fn build(file: &str, text: &str) -> Result<Built> {
     let origin = format!("methods/{file}");
     let table = parse_table(text, &origin)?;
-    match checked_family(&table, &origin)? {
-        "nonlinear-mean" => reg.means.push(parse_mean(&table, &origin)?),
-        "limiting" => reg.limiting.push(parse_limiting(&table, &origin)?),
-        _ => reg.tableaux.push(TableauText::from_table(&table, &origin)?.build(true)?),
-    }
-    Ok(())
+    Ok(match checked_family(&table, &origin)? {
+        "nonlinear-mean" => Built::Mean(parse_mean(&table, &origin)?),
+        "limiting" => Built::Limiting(parse_limiting(&table, &origin)?),
+        _ => Built::Tableau(TableauText::from_table(&table, &origin)?.build(true)?),
+    })
 }
 
-/// All built-in methods of every family, parsed and checked once.
-pub fn registry() -> Result<&'static Registry> {
-    let loaded = REGISTRY.get_or_init(|| {
-        let mut reg = Registry::default();
-        for (file, text) in BUILTIN_METHOD_FILES {
-            load_into(&mut reg, file, text)?;
-        }
-        Ok(reg)
-    });
-    loaded.as_ref().map_err(Clone::clone)
+static ENTRIES: OnceLock<std::result::Result<Vec<Entry>, CoreError>> = OnceLock::new();
+
+/// Every built-in method file, its names read.
+fn entries() -> Result<&'static [Entry]> {
+    let read =
+        ENTRIES.get_or_init(|| BUILTIN_METHOD_FILES.iter().map(|(file, text)| Entry::read(file, text)).collect());
+    read.as_deref().map_err(Clone::clone)
 }
 
-/// All built-in Butcher tableaux.
-pub fn builtin() -> Result<&'static [ExactTableau]> {
-    Ok(&registry()?.tableaux)
+/// All built-in Butcher tableaux, in file order.
+pub fn builtin() -> Result<Vec<&'static ExactTableau>> {
+    Ok(all()?.into_iter().filter_map(|m| if let BuiltinMethod::Tableau(t) = m { Some(t) } else { None }).collect())
 }
 
-/// Every built-in method of any family, in file order within each family.
+/// Every built-in method of any family (each built now if it was not yet), in file order within each family.
 pub fn all() -> Result<Vec<BuiltinMethod<'static>>> {
-    let reg = registry()?;
-    Ok(reg
-        .tableaux
-        .iter()
-        .map(BuiltinMethod::Tableau)
-        .chain(reg.means.iter().map(BuiltinMethod::Mean))
-        .chain(reg.limiting.iter().map(BuiltinMethod::Limiting))
-        .collect())
+    let mut methods = entries()?.iter().map(Entry::method).collect::<Result<Vec<_>>>()?;
+    methods.sort_by_key(BuiltinMethod::family_rank); // stable: file order within a family
+    Ok(methods)
 }
 
 fn normalise(name: &str) -> String {
@@ -99,19 +135,16 @@ pub fn find(name: &str) -> Result<&'static ExactTableau> {
     }
 }
 
-/// A built-in method of any family by name or alias.
+/// A built-in method of any family by name or alias (only that one is built).
 pub fn find_any(name: &str) -> Result<BuiltinMethod<'static>> {
-    let all = all()?;
+    let entries = entries()?;
     let key = normalise(name);
-    if let Some(m) = all.iter().find(|m| normalise(m.name()) == key || m.aliases().iter().any(|a| normalise(a) == key))
-    {
-        return Ok(*m);
+    if let Some(entry) = entries.iter().find(|e| e.is_called(&key)) {
+        return entry.method();
     }
-    let mut scored: Vec<(usize, &str)> = all
+    let mut scored: Vec<(usize, &str)> = entries
         .iter()
-        .flat_map(|m| {
-            std::iter::once(m.name()).chain(m.aliases().iter().map(String::as_str)).map(move |n| (n, m.name()))
-        })
+        .flat_map(|e| std::iter::once(&e.name).chain(&e.aliases).map(move |n| (n.as_str(), e.name.as_str())))
         .map(|(n, canonical)| (edit_distance(&key, &normalise(n)), canonical))
         .collect();
     scored.sort();
@@ -153,6 +186,15 @@ mod tests {
             for e in &m.embedded {
                 assert_eq!(e.order, e.claimed_order, "{} embedded", m.name);
             }
+        }
+    }
+
+    /// The names read from every file before its method is built are the built method's own.
+    #[test]
+    fn the_names_read_first_are_the_built_methods() {
+        for entry in entries().unwrap() {
+            let m = entry.method().unwrap();
+            assert_eq!((m.name(), m.aliases()), (entry.name.as_str(), entry.aliases.as_slice()), "{}", entry.file);
         }
     }
 

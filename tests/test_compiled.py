@@ -872,3 +872,14 @@ def test_the_rewrite_needs_the_functions_own_source(tmp_path, monkeypatch) -> No
 
     assert returning_tuple(wrapper, 4) is None  # inspect would read three_body_array's source
     assert returning_tuple(_local_np, 2) is None
+
+
+def test_an_ensemble_calls_a_compiled_function_once_from_python_before_it_runs() -> None:
+    def three_entries(t, y, p):
+        return (y[1], -y[0], 0.0)  # n = 2 compiled, three values returned
+
+    rhs = rkarm.compile_rhs(three_entries, n=2)
+    with pytest.raises(ShapeError, match=r"returned shape \(3,\); it must return \(2,\)"):
+        rkarm.solve_ivp_batch(rhs, (0.0, 1.0), [[1.0, 0.0], [0.5, 0.0]], method="RK4", h=0.1)
+    with pytest.raises(ShapeError, match=r"returned shape \(3,\)"):
+        rkarm.solve_ivp_batch([rhs, rhs], (0.0, 1.0), [1.0, 0.0], method="RK4", h=0.1)

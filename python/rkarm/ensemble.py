@@ -147,6 +147,17 @@ def _systems(fun: Any, n: int, params: ArrayLike | None) -> list[_core.CoreSyste
     return [fun.with_params(p)._core for p in _rows("params", params, fun.n_params)]
 
 
+def _check_calls(fun: Any, t0: float, y0: NDArray[np.float64]) -> None:
+    """Each distinct system compiled from Python called once at (t0, y0) from Python first
+    (:meth:`CompiledSystem.check_call`), as :func:`rkarm.solve_ivp` does: a wrong output length is a
+    ShapeError here, not memory the compiled code reads or writes out of bounds in every run."""
+    seen: set[tuple[int, int]] = set()
+    for f in fun if isinstance(fun, Sequence) and not isinstance(fun, str | bytes) else [fun]:
+        if isinstance(f, CompiledSystem) and (key := (id(f.python_function), f.params.size)) not in seen:
+            seen.add(key)
+            f.check_call(t0, y0)
+
+
 def solve_ivp_batch(
     fun: Any,
     t_span: Sequence[float],
@@ -204,6 +215,7 @@ def solve_ivp_batch(
     starts = _rows("y0", y0, None)
     n = starts.shape[1]
     systems = _systems(fun, n, params)
+    _check_calls(fun, t0, starts[0])
     counts = {len(systems), starts.shape[0]} - {1}
     if len(counts) > 1:
         raise ShapeError(

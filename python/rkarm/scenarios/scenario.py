@@ -94,6 +94,14 @@ class _ScenarioFile:
         v = self.data["simulation"].get("atol")
         return None if v is None else float(v)
 
+    def solver_options(self, h: float | None = None) -> dict[str, Any]:
+        """The step options of :func:`rkarm.solve_ivp`: ``h`` (this one, else the file's: fixed steps), or
+        the file's ``rtol`` and ``atol`` (1e-6 and 1e-9 where one is not given)."""
+        step = h if h is not None else self.h
+        if step is not None:
+            return {"h": step}
+        return {"rtol": self.rtol or 1e-6, "atol": self.atol or 1e-9}
+
     @property
     def t_eval(self) -> list[float] | None:
         step = self.data["simulation"].get("output_step")
@@ -264,11 +272,10 @@ class ReducedArmScenario(_ScenarioFile):
         from ..ivp import solve_ivp
 
         arm = self.arm
-        step = h if h is not None else self.h
-        kw: dict[str, Any] = {"h": step} if step is not None else {"rtol": self.rtol or 1e-6, "atol": self.atol or 1e-9}
+        kw = self.solver_options(h)
         m = method or self.method
         r = solve_ivp(arm.system(), self.t_span, arm.y0, method=m, t_eval=self.t_eval, **kw)
-        return ReducedArmRun(self.name, m, step, r.t, r.y.T.copy(), arm.exact(r.t).T.copy(), r.status, r.message)
+        return ReducedArmRun(self.name, m, kw.get("h"), r.t, r.y.T.copy(), arm.exact(r.t).T.copy(), r.status, r.message)
 
 
 @dataclass(frozen=True)
@@ -325,13 +332,6 @@ class SystemScenario(_ScenarioFile):
     def system(self) -> BuiltinSystem:
         """The system (a compiled function is compiled once per process, whatever its parameters)."""
         return build_system(self.data["system"], self.n)
-
-    def solver_options(self, h: float | None = None) -> dict[str, Any]:
-        """The step options of :func:`rkarm.solve_ivp`: ``h`` (fixed steps), or ``rtol`` and ``atol``."""
-        step = h if h is not None else self.h
-        if step is not None:
-            return {"h": step}
-        return {"rtol": self.rtol or 1e-6, "atol": self.atol or 1e-9}
 
     def simulate(self, method: str | None = None, h: float | None = None) -> SystemRun:
         """Integrate with the scenario's method and step (or these)."""

@@ -16,7 +16,6 @@ import numpy as np
 
 from .. import __version__
 from ..batch import simulate_batch
-from ..compiled import CompiledSystem
 from ..ensemble import solve_ivp_batch
 from ..scenarios import Scenario, SystemScenario
 from .spec import FORMAT, Sweep, SweepError, _compose, _require_pyarrow
@@ -111,13 +110,9 @@ def _system_chunk(job: _ChunkJob, base: SystemScenario) -> tuple[dict[str, Any],
     """A chunk of a system's sweep: its runs as one :func:`rkarm.solve_ivp_batch` (each run's system and
     initial state from its overrides; a compiled function is compiled once)."""
     runs = [base.with_overrides(o) for o in job.overrides]
-    systems = [sc.system for sc in runs]
-    for sc, system in zip(runs, systems, strict=True):
-        if isinstance(system, CompiledSystem):  # a wrong shape is an error here, as in solve_ivp, not bad memory
-            system.check_call(base.t_span[0], sc.y0)
     res = solve_ivp_batch(
-        systems, base.t_span, np.array([sc.y0 for sc in runs]), method=base.method, t_eval=job.t_eval,
-        threads=job.threads or None, **base.solver_options(),
+        [sc.system for sc in runs], base.t_span, np.array([sc.y0 for sc in runs]), method=base.method,
+        t_eval=job.t_eval, threads=job.threads or None, **base.solver_options(),
     )  # fmt: skip
     cols = _parameter_columns(job)
     for i in range(base.n):

@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 
 from ..scenarios import Scenario, ScenarioError, SystemScenario
 from .chunks import _chunk_ok, _chunk_path, _traj_path
-from .spec import Parameter, Sweep, SweepError, _require_pyarrow, load_sweep
+from .spec import PER_RUN_METRICS, Parameter, Sweep, SweepError, _require_pyarrow, load_sweep
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -96,7 +96,7 @@ class SweepResult:
 
     def _which(self, metric: str, joint: int | None) -> str:
         """`` (joint 2)``, `` (max over joints)``, or nothing for a metric of one number per run."""
-        if metric in ("t_end", "nfev", "nsteps") and self.sweep.is_system:
+        if metric in PER_RUN_METRICS and self.sweep.is_system:
             return ""
         entry = self.sweep.entry
         return f" ({entry} {joint})" if joint is not None else f" (max over {entry}s)"
@@ -104,7 +104,7 @@ class SweepResult:
     def _score(self, cols: dict[str, NDArray[Any]], metric: str, joint: int | None) -> NDArray[np.float64]:
         if metric not in self.sweep.metrics:
             raise SweepError(f"metric {metric!r} is not recorded; the recorded metrics are: {list(self.sweep.metrics)}")
-        if metric in cols:  # one number per run (a system's nfev, t_end, nsteps)
+        if metric in PER_RUN_METRICS and self.sweep.is_system:
             return np.asarray(cols[metric], dtype=np.float64)
         n = self.sweep.n_joints
         if joint is not None:

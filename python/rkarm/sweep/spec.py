@@ -84,6 +84,8 @@ _RANDOM_KEYS = {"uniform": ("low", "high"), "loguniform": ("low", "high"), "norm
 #: What a sweep of a system (``kind = "system"``) records of each run: the end state (one column per
 #: component, ``y_end_1`` ...), the time it reached, the evaluations of f and the steps.
 SYSTEM_METRICS = ("y_end", "t_end", "nfev", "nsteps")
+#: Those of them that are one number per run (the others have one column per component).
+PER_RUN_METRICS = ("t_end", "nfev", "nsteps")
 
 # keys describing a scenario that do not change its results (left out of the sweep's hash)
 _DESCRIPTIVE = ("name", "title", "source", "notes", "outputs")
